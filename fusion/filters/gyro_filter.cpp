@@ -11,6 +11,7 @@ GyroFilter::GyroFilter(const FilterConfig& config, const FusionCalibration& cali
   R_ots_ = ots_orientation_covariance(config_.noise);
   const ContinuousNoise c = continuous_noise(config_.noise);
   gyro_psd_ = c.gyro_white_psd;
+  gyro_rate_psd_ = c.gyro_rate_psd;
   bias_psd_ = c.gyro_bias_psd;
   reset();
 }
@@ -18,7 +19,8 @@ GyroFilter::GyroFilter(const FilterConfig& config, const FusionCalibration& cali
 void GyroFilter::reset() {
   imu_guards_.reset();
   ots_guard_.reset();
-  have_time_ = initialised_ = false;
+  have_time_ = initialised_ = have_rate_ = false;
+  last_rate_I2_.setZero();
   t_ns_ = 0;
   q_OM_.setIdentity();
   P_.setZero();
@@ -36,6 +38,8 @@ void GyroFilter::predict(const ImuSample& imu) {
   }
   if (!imu_guards_.accept(imu, diag_)) return;
   if (imu.imu == ImuId::I1) return;
+  last_rate_I2_ = imu.gyro_rad_s;
+  have_rate_ = true;
   if (!have_time_) {
     have_time_ = true;
     t_ns_ = imu.t_ns;
@@ -51,7 +55,7 @@ void GyroFilter::predict(const ImuSample& imu) {
   q_OM_ = step.q_OM;
   // The bias is not estimated, but its error drives the orientation error: same F as the eskf.
   const Eigen::Matrix<double, 3, 3> B = step.A * models::J_omega_bias(Vec3::Zero());
-  detail::propagate_error_covariance<6>(P_, B, gyro_psd_ * dt, bias_psd_ * dt, 0.0, P_);
+  detail::propagate_error_covariance<6>(P_, B, (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * dt, bias_psd_ * dt, 0.0, P_);
   ++diag_.predictions;
   if (!q_OM_.coeffs().allFinite() || !P_.allFinite()) {
     diag_.healthy = false;
@@ -77,8 +81,16 @@ void GyroFilter::update(const OtsSample& ots) {
   }
   have_position_ = true;
   p_OM_O_ = ots.p_OM_O;
-  // The OTS frame replaces the orientation; the bias (and its uncertainty) stay.
+  // The OTS frame replaces the orientation; the bias (and its uncertainty) stay. The estimate is
+  // then the frame's own: its time becomes the filter's when it is newer than the last IMU2
+  // sample (the next sample integrates only from it), and a frame older than that sample is
+  // carried forward to it with the newest rate (this filter keeps no history to re-propagate).
   q_OM_ = ots.q_OM.normalized();
+  if (ots.t_ns >= t_ns_) {
+    t_ns_ = ots.t_ns;
+  } else if (have_rate_) {
+    q_OM_ = models::rotate_by_body_rate(q_OM_, R_MI2_, last_rate_I2_ - calib_.gyro_bias_I2, ns_to_s(t_ns_ - ots.t_ns)).q_OM;
+  }
   P_.topLeftCorner<3, 3>() = R_ots_;
   P_.topRightCorner<3, 3>().setZero();
   P_.bottomLeftCorner<3, 3>().setZero();

@@ -36,13 +36,15 @@ class GyroFilter final : public Filter {
   FilterConfig config_;
   FusionCalibration calib_;
   Mat3 R_MI2_, R_ots_;
-  double gyro_psd_, bias_psd_;
+  double gyro_psd_, gyro_rate_psd_, bias_psd_;
 
   detail::ImuGuards imu_guards_;
   detail::TimestampGuard ots_guard_;
   bool have_time_ = false, initialised_ = false;
   TimeNs t_ns_ = 0;
   Quat q_OM_ = Quat::Identity();
+  bool have_rate_ = false;
+  Vec3 last_rate_I2_ = Vec3::Zero();  // the newest IMU2 rate (a late frame is carried forward with it)
   Mat6 P_ = Mat6::Zero();
   bool have_position_ = false;
   Vec3 p_OM_O_ = Vec3::Zero();

@@ -67,3 +67,51 @@ TEST_CASE("gyro filter dead-reckons with the start-up bias; its covariance grows
   });
   CHECK(f.diagnostics().ots_occluded == 201);  // frames at 2.00 .. 12.00 s
 }
+
+TEST_CASE("gyro filter integrates from the OTS frame's own time, not from the IMU sample before it",
+          "[filters][gyro]") {
+  // A constant turn of 1 rad/s about z, IMU2 at 100 Hz, exact. A frame exposed between two IMU
+  // samples (at 15 ms) must be carried forward only over the 5 ms to the next sample, and a
+  // frame that arrives late (exposed at 15 ms, delivered after the 20 ms sample) over the 5 ms it
+  // is old. Before the fix the first overshot by the rate x 5 ms (0.29 deg).
+  FilterConfig cfg;
+  FusionCalibration cal;
+  const Vec3 w(0, 0, 1.0);
+  const auto truth = [&](double t) { return so3::exp_quat(w * t); };
+  const auto imu = [&](double t) {
+    ImuSample s;
+    s.t_ns = s_to_ns(t);
+    s.imu = ImuId::I2;
+    s.gyro_rad_s = w;
+    s.accel_m_s2 = Vec3(0, 0, kStandardGravity);
+    return s;
+  };
+  const auto frame = [&](double t) {
+    OtsSample o;
+    o.t_ns = o.arrival_ns = s_to_ns(t);
+    o.visible = true;
+    o.spheres_seen = 4;
+    o.q_OM = truth(t);
+    return o;
+  };
+  {
+    GyroFilter f(cfg, cal);
+    f.predict(imu(0.0));
+    f.predict(imu(0.01));
+    f.update(frame(0.015));
+    f.predict(imu(0.02));
+    CHECK(so3::angle_between(f.estimate().q_OM, truth(0.02)) < 1e-9);
+    f.predict(imu(0.03));
+    CHECK(so3::angle_between(f.estimate().q_OM, truth(0.03)) < 1e-9);
+  }
+  {
+    GyroFilter f(cfg, cal);
+    f.predict(imu(0.0));
+    f.predict(imu(0.01));
+    f.predict(imu(0.02));
+    f.update(frame(0.015));  // late
+    CHECK(so3::angle_between(f.estimate().q_OM, truth(0.02)) < 1e-9);
+    f.predict(imu(0.03));
+    CHECK(so3::angle_between(f.estimate().q_OM, truth(0.03)) < 1e-9);
+  }
+}
