@@ -29,6 +29,10 @@ struct EskfOptions {
   bool estimate_gyro_scale = false;         // adds three gyro scale-factor error states
   double initial_gyro_scale_sigma = 0.01;   // [-] (1 %), when estimate_gyro_scale
   double gate_probability = 0.9999;         // chi-square gate of OTS updates; 1 disables the gate
+  // Robust OTS updates (real trackers have outlier frames): an innovation whose NIS lies beyond the
+  // chi2(3) point of this probability (and inside the gate) is de-weighted to that NIS (Huber-like
+  // covariance inflation). 0: off, every accepted frame at full weight (the paper's rig).
+  double robust_probability = 0.0;
   // After this many consecutive gated OTS frames the filter trusts the OTS again: orientation
   // re-initialised from it and the bias covariance re-opened (counted as a numerical repair).
   int max_consecutive_gated = 20;

@@ -35,11 +35,13 @@ EskfFilterT<N>::EskfFilterT(const FilterConfig& config, const FusionCalibration&
   R_ots_ = ots_orientation_covariance(config_.noise);
   const ContinuousNoise c = continuous_noise(config_.noise);
   gyro_psd_ = c.gyro_white_psd;
+  gyro_rate_psd_ = c.gyro_rate_psd;
   bias_psd_ = c.gyro_bias_psd;
   scale_psd_ = c.gyro_scale_psd;
   accel_psd_ = c.accel_white_psd;
   gate_ = chi2_quantile(config_.eskf.gate_probability, 3);
   tilt_gate_ = gate_;
+  robust_nis_ = config_.eskf.robust_probability > 0.0 ? chi2_quantile(config_.eskf.robust_probability, 3) : 0.0;
   capacity_ = config_.eskf.history_capacity;
   pending_capacity_ = config_.eskf.pending_capacity;
   ring_.resize(static_cast<std::size_t>(capacity_));
@@ -105,7 +107,8 @@ void EskfFilterT<N>::propagate(const State& from, const Vec3& gyro_I2, double dt
   } else {
     B = -step.A;
   }
-  detail::propagate_error_covariance<N>(from.P, B, gyro_psd_ * dt_s, bias_psd_ * dt_s, scale_psd_ * dt_s, to.P);
+  const double q_theta = (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * dt_s;  // noise.hpp
+  detail::propagate_error_covariance<N>(from.P, B, q_theta, bias_psd_ * dt_s, scale_psd_ * dt_s, to.P);
   to.q_OM = step.q_OM;
   to.b = from.b;
   to.s = from.s;
@@ -119,7 +122,7 @@ void EskfFilterT<N>::propagate(const State& from, const Vec3& gyro_I2, double dt
 template <int N>
 typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H,
                                                                      const Vec3& r, const Mat3& R, double gate,
-                                                                     double& nis) {
+                                                                     double& nis, double robust_nis) {
   const Eigen::Matrix<double, N, 3> PHt = small_product(x.P, H.transpose());
   const Mat3 S = small_product(H, PHt) + R;
   detail::Cholesky3 chol;
@@ -129,13 +132,17 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   }
   nis = r.dot(chol.solve(r));
   if (!(nis <= gate)) return UpdateResult::kGated;  // also rejects a NaN NIS
-  const Eigen::Matrix<double, N, 3> K = chol.solve<N>(PHt.transpose()).transpose();
+  // Robust (Huber-like) update: beyond robust_nis the innovation covariance is inflated so that
+  // the NIS equals robust_nis, S' = f S with f = NIS / robust_nis, i.e. R' = R + (f - 1) S. An
+  // outlier below the gate then moves the state by at most what a robust_nis innovation would.
+  const double f = (robust_nis > 0.0 && nis > robust_nis) ? nis / robust_nis : 1.0;
+  const Eigen::Matrix<double, N, 3> K = chol.solve<N>(PHt.transpose()).transpose() / f;
   const VecN dx = K * r;
   // Joseph form with (I - K H) applied in factored form: X = (I - K H) P = P - K (P H^T)^T, then
   // X (I - K H)^T = X - (X H^T) K^T. Same products, a third fewer flops than forming I - K H.
   const MatN X = x.P - small_product(K, PHt.transpose());
   const Eigen::Matrix<double, N, 3> XHt = small_product(X, H.transpose());
-  const Eigen::Matrix<double, N, 3> KR = K * R;
+  const Eigen::Matrix<double, N, 3> KR = f > 1.0 ? Eigen::Matrix<double, N, 3>(K * (R + (f - 1.0) * S)) : Eigen::Matrix<double, N, 3>(K * R);
   x.P = X - small_product(XHt, K.transpose()) + small_product(KR, K.transpose());
 
   const Vec3 dtheta = dx.template head<3>();
@@ -350,10 +357,13 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   if constexpr (N == 9) H.template block<3, 3>(0, 6) = pred.A * models::J_omega_scale(gyro, e.x.b);
   const Vec3 r = so3::log(q_z * pred.q_OM.conjugate());
   Mat3 R = R_ots_;
-  R.diagonal().array() += gyro_psd_ * std::abs(tau);
+  // The OTS noise in motion (noise.hpp: R(omega) = R + (k |omega|)^2 I), and the gyro noise over tau.
+  const double k_omega = config_.noise.ots_orientation_sigma_per_rad_s * omega.norm();
+  R.diagonal().array() += (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * std::abs(tau) +
+                          k_omega * k_omega * config_.noise.tuning.ots_orientation_scale;
 
   double nis = 0.0;
-  const UpdateResult res = kalman_update(e.x, H, r, R, gate_, nis);
+  const UpdateResult res = kalman_update(e.x, H, r, R, gate_, nis, robust_nis_);
   diag_.last_nis = nis;
   diag_.last_nis_dof = 3;
   if (res == UpdateResult::kAccepted) {

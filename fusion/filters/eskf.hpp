@@ -78,7 +78,7 @@ class EskfFilterT final : public Filter {
   Entry& push();
   void propagate(const State& from, const Vec3& gyro_I2, double dt_s, State& to) const;
   UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, const Vec3& r, const Mat3& R, double gate,
-                             double& nis);
+                             double& nis, double robust_nis = 0.0);
   bool apply_tilt(Entry& e);
   void try_tilt_at_newest();
   void apply_ots(const OtsSample& ots);
@@ -91,8 +91,9 @@ class EskfFilterT final : public Filter {
   FusionCalibration calib_;
   Mat3 R_MI2_, R_OI1_;
   Mat3 R_ots_;
-  double gyro_psd_, bias_psd_, scale_psd_, accel_psd_;
+  double gyro_psd_, gyro_rate_psd_, bias_psd_, scale_psd_, accel_psd_;
   double gate_, tilt_gate_;
+  double robust_nis_ = 0.0;  // EskfOptions::robust_probability as a chi2(3) point; 0: off
   int capacity_, pending_capacity_;
 
   // Run state.

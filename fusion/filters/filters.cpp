@@ -34,6 +34,8 @@ void FilterConfig::validate() const {
           "eskf.initial_gyro_scale_sigma", e.initial_gyro_scale_sigma, "finite and > 0");
   require(e.gate_probability > 0.0 && e.gate_probability <= 1.0, "eskf.gate_probability", e.gate_probability,
           "in (0, 1]");
+  require(e.robust_probability >= 0.0 && e.robust_probability < 1.0, "eskf.robust_probability", e.robust_probability,
+          "in [0, 1)");
   require(e.max_consecutive_gated >= 1, "eskf.max_consecutive_gated", e.max_consecutive_gated, ">= 1");
   require(e.history_capacity >= 2 && e.history_capacity <= 100000, "eskf.history_capacity", e.history_capacity,
           "in [2, 100000]");

@@ -35,6 +35,8 @@ void NoiseParams::validate() const {
   require_non_negative("accelerometer_noise_density", accelerometer_noise_density);
   require_non_negative("accelerometer_random_walk", accelerometer_random_walk);
   require_positive("ots_position_sigma_m", ots_position_sigma_m);
+  require_non_negative("ots_orientation_sigma_per_rad_s", ots_orientation_sigma_per_rad_s);
+  require_non_negative("gyroscope_noise_per_rad_s", gyroscope_noise_per_rad_s);
   require_positive("tuning.gyro_noise_scale", tuning.gyro_noise_scale);
   require_positive("tuning.gyro_bias_rw_scale", tuning.gyro_bias_rw_scale);
   require_positive("tuning.gyro_scale_rw_scale", tuning.gyro_scale_rw_scale);
@@ -61,6 +63,7 @@ void NoiseParams::validate() const {
 ContinuousNoise continuous_noise(const NoiseParams& p) {
   ContinuousNoise c;
   c.gyro_white_psd = p.gyroscope_noise_density * p.gyroscope_noise_density * p.tuning.gyro_noise_scale;
+  c.gyro_rate_psd = p.gyroscope_noise_per_rad_s * p.gyroscope_noise_per_rad_s * p.tuning.gyro_noise_scale;
   c.gyro_bias_psd = p.gyroscope_random_walk * p.gyroscope_random_walk * p.tuning.gyro_bias_rw_scale;
   c.gyro_scale_psd =
       p.gyroscope_scale_random_walk * p.gyroscope_scale_random_walk * p.tuning.gyro_scale_rw_scale;

@@ -6,13 +6,16 @@
 //       continuous PSD            Qc_theta = sigma_g^2                [rad^2/s]
 //       discrete, over dt         Q_theta  = sigma_g^2 * dt           [rad^2]   (angle random walk)
 //       one sample's sigma        sigma_g / sqrt(dt)                  [rad/s]
+//   in motion a real gyro errs more (scale-factor noise, non-linearity, g-sensitivity): the white
+//       density grows with the rate, Qc_theta(omega) = sigma_g^2 + (kappa |omega|)^2, kappa [sqrt(s)]
 //   gyro bias random walk, sigma_bw [rad/s^2/sqrt(Hz)]:
 //       Qc_bias = sigma_bw^2 [rad^2/s^3],   Q_bias = sigma_bw^2 * dt  [(rad/s)^2]
 //   gyro scale-factor random walk, sigma_sw [1/sqrt(s)]:
 //       Qc_scale = sigma_sw^2 [1/s],        Q_scale = sigma_sw^2 * dt [-]
 //   accelerometer white noise sigma_a [m/s^2/sqrt(Hz)]: one sample's sigma = sigma_a / sqrt(dt)
 //   accelerometer bias random walk sigma_ba [m/s^3/sqrt(Hz)]: Q_accel_bias = sigma_ba^2 * dt
-//   OTS orientation: R_theta = diag(sigma_ots^2) per axis, or a full 3x3 covariance (O frame)
+//   OTS orientation: R_theta = diag(sigma_ots^2) per axis, or a full 3x3 covariance (O frame);
+//       in motion (exposure time, blur) R_theta(omega) = R_theta + (k |omega|)^2 I, k [s]
 //   OTS position:    R_p = sigma_p^2 * I
 //
 // Every derived variance is multiplied by its tuning scale (1 = as derived), so a tuner can move
@@ -40,11 +43,16 @@ struct NoiseTuning {
 struct NoiseParams {
   double gyroscope_noise_density = 0.005 * kRadPerDeg;  // [rad/s/sqrt(Hz)]
   double gyroscope_random_walk = 1.0e-5;                // [rad/s^2/sqrt(Hz)]
+  // kappa in Qc_theta(omega) = sigma_g^2 + (kappa |omega|)^2 [sqrt(s)]; 0: none (the paper's rig).
+  double gyroscope_noise_per_rad_s = 0.0;
   double gyroscope_scale_random_walk = 0.0;             // [1/sqrt(s)] (eskf scale states)
   double accelerometer_noise_density = 2.0e-3;          // [m/s^2/sqrt(Hz)]
   double accelerometer_random_walk = 3.0e-3;            // [m/s^3/sqrt(Hz)]
   double ots_orientation_sigma_rad = 0.12 * kRadPerDeg;  // per axis, O frame [rad]
   std::optional<Mat3> ots_orientation_cov_rad2;          // when set, replaces the per-axis sigma
+  // Growth of the OTS orientation noise with the marker's angular speed, k in
+  // sigma(omega)^2 = sigma^2 + (k |omega|)^2 per axis [rad per rad/s = s]; 0: none (the paper's rig).
+  double ots_orientation_sigma_per_rad_s = 0.0;
   double ots_position_sigma_m = 0.25e-3;                 // per axis [m]
   NoiseTuning tuning;
 
@@ -55,6 +63,7 @@ struct NoiseParams {
 
 struct ContinuousNoise {
   double gyro_white_psd = 0.0;    // sigma_g^2 [rad^2/s]
+  double gyro_rate_psd = 0.0;     // kappa^2 [s]: adds kappa^2 |omega|^2 to gyro_white_psd
   double gyro_bias_psd = 0.0;     // sigma_bw^2 [rad^2/s^3]
   double gyro_scale_psd = 0.0;    // sigma_sw^2 [1/s]
   double accel_white_psd = 0.0;   // sigma_a^2 [m^2/s^3]
