@@ -77,11 +77,16 @@ int unit_exponent(TimeUnit u) {
   return 0;
 }
 
+// Rows whose time stamp is a finite number that overflows 64-bit ns in the declared unit (a
+// column in ns read as s): counted for the rejection message's hint (thread-local, per read).
+thread_local std::size_t g_time_overflows = 0;
+
 NumberStatus parse_time(std::string_view s, TimeUnit unit, TimeNs& out) {
   if (parse_time_ns(s, unit, out)) return NumberStatus::ok;
   double d = 0;
-  return parse_double(s, d) == NumberStatus::unparsable ? NumberStatus::unparsable
-                                                        : NumberStatus::non_finite;
+  const NumberStatus st = parse_double(s, d);
+  if (st == NumberStatus::ok) ++g_time_overflows;
+  return st == NumberStatus::unparsable ? NumberStatus::unparsable : NumberStatus::non_finite;
 }
 
 // ---- rotation checks ------------------------------------------------------------------------
@@ -127,6 +132,7 @@ class Bookkeeper {
           << " (needs >= 0)";
       throw std::invalid_argument(msg.str());
     }
+    g_time_overflows = 0;
     report_.source = std::string(source);
   }
 
@@ -196,6 +202,9 @@ class Bookkeeper {
         msg << " (" << 100.0 * fraction << " %, limit " << 100.0 * options_.max_bad_fraction << " %)";
       }
       if (report_.accepted_rows == 0) msg << ", no row accepted";
+      if (g_time_overflows * 2 > bad)
+        msg << "; " << g_time_overflows << " time stamps overflow 64-bit nanoseconds in the declared time unit: the "
+            << "time column is probably in a finer unit (ms, us or ns; declare it, e.g. time=t_ns:ns)";
       const std::string s = report_.summary();
       if (!s.empty()) msg << "\n" << s;
       throw RecordingError(msg.str(), report_);

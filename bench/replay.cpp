@@ -174,6 +174,14 @@ Recording read_recording(const RecordingFiles& f) {
       rec.reports.push_back(std::move(t.report));
     }
   }
+  // Stamps in the wrong unit read as a rate far from any IMU's or tracker's.
+  const auto unit_name = [](recording::TimeUnit u) {
+    return u == recording::TimeUnit::s ? "s" : u == recording::TimeUnit::ms ? "ms" : u == recording::TimeUnit::us ? "us" : "ns";
+  };
+  const std::string imu_unit = f.imu_columns ? unit_name(f.imu_columns->time_unit) : "ns";
+  const std::string ots_unit = f.ots_format == PoseFileFormat::kCsv && f.ots_columns ? unit_name(f.ots_columns->time_unit) : "ns";
+  for (const recording::ReadReport& r : rec.reports)
+    check_time_rate(r.median_spacing_ns, r.source, r.source.find(f.ots.filename().string()) != std::string::npos ? ots_unit : imu_unit);
   rec.t0_ns = std::min(rec.stream.imu.front().t_ns, rec.stream.ots.front().t_ns);
   return rec;
 }
@@ -272,8 +280,21 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
     windows.emplace_back(t0 + s_to_ns(a), t0 + s_to_ns(b));
   }
 
-  // Withhold the frames inside the windows; they stay in `reference_frames`.
+  // Thinning to a tracker's rate: the filters get the kept frames only.
   sensors::SampleStream stream = rec.stream;
+  std::vector<OtsSample> reference_frames = rec.stream.ots;
+  TimeNs full_rate_spacing = 0;
+  if (set.ots_rate_hz) {
+    std::vector<TimeNs> all_t;
+    for (const OtsSample& o : rec.stream.ots)
+      if (o.visible) all_t.push_back(o.t_ns);
+    full_rate_spacing = median_spacing(all_t);
+    ThinnedOts thin = thin_ots(rec.stream.ots, *set.ots_rate_hz);
+    out.ots_thinned_out = thin.reference.size();
+    stream.ots = std::move(thin.kept);
+    reference_frames = std::move(thin.reference);
+  }
+  // Withhold the frames inside the windows; the reference keeps them.
   for (OtsSample& o : stream.ots) {
     if (o.visible) ++out.ots_visible_recorded;
     for (const auto& [a, b] : windows)
@@ -286,14 +307,31 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
   if (rec.truth) {
     reference = *rec.truth;
     out.reference = "truth";
+  } else if (set.ots_rate_hz) {
+    reference = series_of(reference_frames);
+    // One full-rate frame in every thinned period is missing from it: allow that gap.
+    reference.max_gap_ns = static_cast<TimeNs>((set.max_gap_periods + 1.0) * static_cast<double>(full_rate_spacing));
+    out.reference = "full-rate OTS frames the filters were not given";
   } else {
     reference = series_of(rec.stream.ots);
     reference.max_gap_ns = static_cast<TimeNs>(set.max_gap_periods * static_cast<double>(median_spacing(reference.t_ns)));
     out.reference = "withheld OTS frames";
   }
 
-  // The start-up rest: the IMU2 gyro bias, as the bench measures it.
   FusionCalibration cal = set.calibration;
+  out.ots_cov_theta_O = set.ots_cov_theta_O;
+  if (set.motion_calibration) {
+    MotionCalibrationSettings ms = set.motion;
+    ms.gyro_noise_density = set.sensors.imu2.gyroscope_noise_density;
+    out.motion = calibrate_from_motion(stream, cal.q_MI2, out.tracking_start_ns, ms, "the recording");
+    if (out.motion->ots_sigma_rad > 0) {
+      out.ots_cov_theta_O = Mat3::Identity() * out.motion->ots_sigma_rad * out.motion->ots_sigma_rad;
+      out.ots_sigma_per_rad_s = out.motion->ots_sigma_per_rad_s;
+    }
+  }
+  if (set.faults.any()) out.faults_hidden = inject_faults(stream, set.faults);
+
+  // The start-up rest: the IMU2 gyro bias, as the bench measures it.
   std::vector<Vec3> rest_rates;
   for (const ImuSample& x : stream.imu)
     if (x.imu == ImuId::I2 && x.t_ns <= out.tracking_start_ns) rest_rates.push_back(x.gyro_rad_s);
@@ -310,11 +348,11 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
   desc.instrument_length_mm = set.instrument_length_m * 1e3;
   desc.paper.reset();
   std::vector<TimeNs> ots_t;
-  for (const OtsSample& o : rec.stream.ots) ots_t.push_back(o.t_ns);
+  for (const OtsSample& o : stream.ots) ots_t.push_back(o.t_ns);
   if (const TimeNs dt = median_spacing(ots_t); dt > 0) desc.ots.rate_hz = 1e9 / static_cast<double>(dt);
   VariantSetup setup;
   setup.tracking_start_ns = out.tracking_start_ns;
-  setup.ots_cov_theta_O = set.ots_cov_theta_O;
+  setup.ots_cov_theta_O = out.ots_cov_theta_O;
 
   const std::vector<sensors::StreamEvent> events = sensors::arrival_order(stream);
   TrackingVariantResult& v = out.variant;
@@ -325,6 +363,8 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
     rm.run = k;
     // Raw OTS error while visible, against an independent truth only (against itself it is 0).
     rm.rms_visible_raw_deg = std::numeric_limits<double>::quiet_NaN();
+    const TimeNs visible_from = std::max(k > 0 ? windows[k - 1].second : out.tracking_start_ns,
+                                         windows[k].first - s_to_ns(EvaluationWindow{}.visible_rms_s));
     if (rec.truth) {
       double sq = 0;
       int n = 0;
@@ -333,6 +373,23 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
         if (!o.visible || o.t_ns < out.tracking_start_ns || o.t_ns >= windows[k].first || !reference.at(o.t_ns, q))
           continue;
         sq += std::pow(so3::angle_between(q, o.q_OM), 2);
+        ++n;
+      }
+      if (n > 0) rm.rms_visible_raw_deg = std::sqrt(sq / n) * kDegPerRad;
+    } else if (set.ots_rate_hz) {
+      // Against the full-rate frames the filters were not given, at the instants the filters are
+      // scored (IMU2 samples over the same visible seconds): the thinned frames slerped between
+      // neighbours, the best the tracker alone offers there (and non-causal, unlike a filter).
+      OrientationSeries given = series_of(stream.ots);
+      given.max_gap_ns = static_cast<TimeNs>(1.5e9 / *set.ots_rate_hz);
+      double sq = 0;
+      int n = 0;
+      for (const ImuSample& x : stream.imu) {
+        Quat q, g;
+        if (x.imu != ImuId::I2 || x.t_ns < visible_from || x.t_ns >= windows[k].first || !reference.at(x.t_ns, q) ||
+            !given.at(x.t_ns, g))
+          continue;
+        sq += std::pow(so3::angle_between(q, g), 2);
         ++n;
       }
       if (n > 0) rm.rms_visible_raw_deg = std::sqrt(sq / n) * kDegPerRad;
@@ -357,7 +414,21 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
     FilterTrace ft;
     for (std::size_t fi = 0; fi < desc.filters.size(); ++fi) {
       const FilterSpec& spec = desc.filters[fi];
-      std::unique_ptr<Filter> filter = make_filter(spec.name, derive_filter_config(desc, spec, setup), cal);
+      FilterSpec real = spec;
+      if (out.motion) {
+        // A real rig after the motion calibration: robust OTS updates for its outlier frames, and
+        // no online scale states where the gyro map was estimated and applied (its residual is
+        // the fit's uncertainty, 0.03-0.3 %, carried by the rate-proportional gyro noise).
+        if (!real.robust_probability) real.robust_probability = 0.99;
+        if (!real.estimate_gyro_scale && out.motion->map_applied) real.estimate_gyro_scale = false;
+      }
+      FilterConfig config = derive_filter_config(desc, real, setup);
+      config.noise.ots_orientation_sigma_per_rad_s = out.ots_sigma_per_rad_s;
+      if (out.motion) {
+        config.noise.gyroscope_noise_density = std::max(config.noise.gyroscope_noise_density, out.motion->gyro_density);
+        config.noise.gyroscope_noise_per_rad_s = out.motion->gyro_per_rad_s;
+      }
+      std::unique_ptr<Filter> filter = make_filter(spec.name, config, cal);
       // Traces of the first window's run only: the filters' runs are the same for every window.
       rm.filters.push_back(evaluate_filter(*filter, in, k == 0 ? &ft : nullptr));
       count_points = false;
@@ -369,7 +440,7 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
   out.windows_s = set.occlude_s;
   out.calibration = cal;
   v.floor_deg_s = bias_floor_deg_s(desc, setup, desc.occlusion.accumulate_s);
-  v.ots_cov_theta_O = set.ots_cov_theta_O;
+  v.ots_cov_theta_O = out.ots_cov_theta_O;
   v.mc.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "bench/json.hpp"
+#include "bench/real_rig.hpp"
 #include "bench/recording_io.hpp"
 #include "bench/report.hpp"
 #include "bench/scenario.hpp"
@@ -73,6 +74,7 @@ struct OrientationSeries {
 
 struct Recording {
   sensors::SampleStream stream;          // OTS visibility as recorded
+  std::vector<Span> movement;            // from a `movement` column / dataset, when the file has one
   std::optional<OrientationSeries> truth;
   std::vector<recording::ReadReport> reports;  // one per file read through recording_io
   TimeNs t0_ns = 0;                      // origin of the command-line times
@@ -117,6 +119,14 @@ struct ReplaySettings {
   Vec3 tip_dir_M = Vec3::UnitZ();
   double instrument_length_m = 0.3;
   double max_gap_periods = 1.5;         // OTS reference gaps (see above)
+  // A real rig (real_rig.hpp). Thinning: the filters get one OTS frame per 1/ots_rate_hz, the
+  // other frames (without --truth) become the reference, leaving out every frame the filters got.
+  std::optional<double> ots_rate_hz;
+  // Temporal / spatial calibration and the OTS noise from the visible motion; off: the recording
+  // as it is (what a simulated recording needs to give the bench's figures exactly).
+  bool motion_calibration = false;
+  MotionCalibrationSettings motion;
+  FaultInjection faults;                // added after the calibration, to what the filters see
 };
 
 struct ReplayResult {
@@ -128,6 +138,11 @@ struct ReplayResult {
   TimeNs tracking_start_ns = 0;
   std::vector<std::pair<double, double>> windows_s;  // as given
   FusionCalibration calibration;  // what the filters were given (gyro bias from the rest)
+  std::optional<MotionCalibrationResult> motion;  // when settings.motion_calibration
+  std::size_t ots_thinned_out = 0;  // full-rate frames not given to the filters (--ots-rate)
+  std::size_t faults_hidden = 0;    // OTS frames hidden by the fault injection
+  Mat3 ots_cov_theta_O = Mat3::Zero();  // the filters' OTS noise (from motion when estimated)
+  double ots_sigma_per_rad_s = 0.0;
 };
 
 // Runs every filter of settings.sensors.filters over the recording. Throws std::invalid_argument

@@ -86,6 +86,9 @@ struct FilterSpec {
   std::string name;          // paper | eskf | gyro
   NoiseTuning tuning;        // multiplies the variances derived from the sensor parameters
   double gate_probability = 0.9999;  // eskf chi-square gate
+  // eskf robust OTS updates beyond this chi2(3) point (0: off). Unset: off in the bench; replay's
+  // motion calibration sets 0.99 (real trackers have outlier frames).
+  std::optional<double> robust_probability;
   // eskf: the accelerometer tilt correction during occlusion (Eq. 2). Off by default: the
   // gravity residual after calibration (Table 3: ~0.01 g0, i.e. ~0.5 deg, and correlated across
   // updates) exceeds what the per-update noise floor of the correction assumes, and the

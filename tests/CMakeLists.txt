@@ -89,6 +89,13 @@ if(TARGET otsimu)
     -- $<TARGET_FILE:otsimu> pivot ${PROJECT_SOURCE_DIR}/../shared/data/pivot-poses/pivot_poses.txt)
   add_test(NAME cli.allan_too_short COMMAND ${expect} 2 "only 20 samples" ${out}
     -- $<TARGET_FILE:otsimu> allan ${data}/small_imu.csv --rate 100 --out ${out})
+  # Sanity at the door of a real rig: units that cannot be right are named (tests/cli/replay_sanity.sh).
+  foreach(case accel_in_g0 accel_in_mg gyro_deg_as_rad gyro_rad_as_deg time_ms_as_s time_ns_as_s columns_without_format
+          zero_random_walk good)
+    add_test(NAME cli.replay_sanity_${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/replay_sanity.sh
+      $<TARGET_FILE:otsimu> ${CMAKE_CURRENT_BINARY_DIR}/cli_sanity ${case})
+    set_tests_properties(cli.replay_sanity_${case} PROPERTIES LABELS unit)
+  endforeach()
   set_tests_properties(cli.replay_bad_window cli.replay_bad_filter cli.replay_missing_file cli.replay_rejected
     cli.replay_rejected_lines cli.replay_bad_calibration cli.replay_equals_bench cli.pivot cli.allan_too_short
     PROPERTIES LABELS unit)

@@ -262,6 +262,16 @@ int run_allan(const Args& args) {
   }
   if (std::any_of(channels.begin(), channels.end(), [](const Channel& c) { return c.bias_instability_upper_bound; }))
     std::cerr << "otsimu allan: note: \"< B\": the curve still falls at the longest tau; record longer for the flat part\n";
+  // K = 0 means the record never reached the random walk's rising part, not that there is none.
+  std::vector<std::string> no_walk;
+  for (const Channel& c : channels)
+    if (!(c.fit.random_walk > 0) || c.bias_instability_upper_bound) no_walk.push_back(c.name);
+  if (!no_walk.empty()) {
+    std::cerr << "otsimu allan: warning: the record (" << duration_s << " s) is too short for the random walk of";
+    for (const std::string& n : no_walk) std::cerr << " " << n;
+    std::cerr << ": K there is a lower bound (0 = not seen), and a filter given K = 0 stops learning the bias; record "
+                 "for hours, or take K from the datasheet\n";
+  }
   std::cerr << "wrote allan.json, allan.png, imu.yaml to " << out.out().string() << "\n";
   return kExitOk;
 }

@@ -54,6 +54,35 @@ std::vector<std::string> split_names(const std::string& v) {
   return out;
 }
 
+// "N:L:V": N windows of L s, each after V s visible.
+std::optional<bench::WindowPlacement> parse_placement(std::string_view text) {
+  bench::WindowPlacement p;
+  const std::size_t a = text.find(':'), b = a == std::string_view::npos ? a : text.find(':', a + 1);
+  double n = 0;
+  if (b == std::string_view::npos || !parse_number(text.substr(0, a), n) || !parse_number(text.substr(a + 1, b - a - 1), p.length_s) ||
+      !parse_number(text.substr(b + 1), p.min_visible_s) || !(n >= 1) || n != std::floor(n) || n > 1000 ||
+      !(p.length_s > 0) || !(p.min_visible_s >= 0))
+    return std::nullopt;
+  p.count = static_cast<int>(n);
+  return p;
+}
+
+// "X" (all three axes) or "X,Y,Z".
+std::optional<Vec3> parse_vec3(std::string_view text) {
+  std::vector<double> v;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = std::min(text.find(',', start), text.size());
+    double x = 0;
+    if (!parse_number(text.substr(start, end - start), x)) return std::nullopt;
+    v.push_back(x);
+    start = end + 1;
+  }
+  if (v.size() == 1) return Vec3::Constant(v[0]);
+  if (v.size() == 3) return Vec3(v[0], v[1], v[2]);
+  return std::nullopt;
+}
+
 std::string fmt(double x, int prec) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", prec, x);
@@ -74,9 +103,9 @@ void add_replay(CommandSet& cmds) {
       "Writes summary.json, runs.csv and plots/*.png into --out (all or nothing), as `otsimu bench`.\n"
       "Times are seconds from the recording's first sample. The filters start after the start-up rest\n"
       "(--rest, or rest_s of --calibration, else 5 s), whose mean IMU2 rate is the initial gyro bias.");
-  c.option("imu", "FILE", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns").required();
+  c.option("imu", "FILE", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns");
   c.option("imu1", "FILE", "IMU1 (on the OTS) as CSV with the same --imu-columns");
-  c.option("ots", "FILE", "OTS poses of the marker, in --format").required();
+  c.option("ots", "FILE", "OTS poses of the marker, in --format");
   c.option("truth", "FILE", "independent reference orientation, in --format (otsimu: truth.csv)");
   c.option("format", "NAME", "layout of --ots and --truth").choices({"otsimu", "csv", "poses"}).default_value("otsimu");
   c.option("imu-columns", "SPEC", "column mapping of a generic IMU CSV (grammar in scenarios/README.md)");
@@ -84,12 +113,36 @@ void add_replay(CommandSet& cmds) {
   c.option("truth-columns", "SPEC", "column mapping of a generic truth CSV (default: --ots-columns)");
   c.option("calibration", "FILE", "R_MI2, R_OI1, accelerometer biases, tip, rest (YAML; or calibrate's calibration.json)");
   c.option("tip", "FILE", "pivot.yaml of `otsimu pivot` (tip offset for the tip error)");
-  c.option("rest", "S", "start-up rest from the recording's start [s]").number(0);
+  c.option("rest", "S|auto", "start-up rest from the recording's start [s], or auto: the still start found from the data")
+      .check([](std::string_view v) {
+        double x = 0;
+        return v == "auto" || (parse_number(v, x) && x >= 0) ? "" : "expects seconds >= 0 or 'auto'";
+      });
   c.option("sensors", "SCENARIO", "a scenario describing the sensors and filter tuning (imu, ots, filters)");
   c.option("imu-params", "FILE", "Kalibr imu.yaml with the IMU noise densities (e.g. from `otsimu allan`)");
   c.option("ots-noise-deg", "SIGMA", "the filters' OTS orientation noise, 1 sigma per axis [deg]").number(0, 90, true);
   c.option("filter", "NAME[,NAME]", "filters to run").required().check(filter_problem);
-  c.option("occlude", "START:END", "occlusion window [s]; repeat for more").required().repeated().check(window_problem);
+  c.option("occlude", "START:END", "occlusion window [s]; repeat for more").repeated().check(window_problem);
+  c.option("windows", "N:L:V", "instead of --occlude: N windows of L s during movement, each after at least V s visible")
+      .check([](std::string_view v) { return parse_placement(v) ? "" : "expects N:L:V (N >= 1 windows, L > 0 s, V >= 0 s)"; });
+  c.option("ots-rate", "HZ", "thin the OTS stream to a tracker's rate; the full-rate frames left out become the reference")
+      .number(0, 1e5, true);
+  c.option("motion-calibration", "on|off",
+           "estimate the IMU-OTS time offset, R_MI2 and the gyro's scale / non-orthogonality and the OTS noise from the "
+           "visible motion, and apply them")
+      .choices({"on", "off"})
+      .default_value("on");
+  c.option("time-offset", "MS", "the IMU-OTS time offset instead of its estimate [ms] (IMU stamp = OTS stamp + offset)").number();
+  c.option("ots-noise-floor-deg", "SIGMA", "the OTS noise estimated from motion is never below this [deg]")
+      .number(0, 90, true)
+      .default_value("0.01");
+  c.option("inject-bias-step", "DEG_S[,Y,Z]", "fault: add this gyro bias (per axis, or one value for all) from --inject-from on")
+      .check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s"; });
+  c.option("inject-bias-ramp", "DEG_S2[,Y,Z]", "fault: add a gyro bias growing at this rate from --inject-from on")
+      .check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s^2"; });
+  c.option("inject-dropouts", "P", "fault: hide each visible OTS frame after --inject-from with probability P").number(0, 1);
+  c.option("inject-from", "S", "when the faults start [s from the recording's start] (default: the end of the rest)").number(0);
+  c.option("seed", "N", "seed of the injected drop-outs").integer(0).default_value("1");
   c.option("max-bad-fraction", "F", "reject a file when more of its rows than this are bad").number(0, 1).default_value("0.5");
   c.option("out", "DIR", "output folder").required().short_name('o');
   c.flag("no-plots", "skip the PNG figures");
@@ -101,11 +154,12 @@ void add_replay(CommandSet& cmds) {
            "      --ots poses.txt --format poses --calibration cal.yaml --filter eskf --occlude 30:40 --out out/r");
 }
 
-int run_replay(const Args& args) {
-  // Everything that can be wrong with the inputs is found before --out is touched.
-  std::vector<std::pair<double, double>> windows;
-  for (const std::string& w : args.get_all("occlude")) windows.push_back(*parse_window(w));
+namespace {
 
+// --imu/--ots, and what each column mapping applies to.
+bench::RecordingFiles recording_files(const Args& args) {
+  if (!args.has("imu") || !args.has("ots"))
+    throw UsageError("otsimu replay: give the recording as --imu FILE and --ots FILE");
   bench::RecordingFiles files;
   files.imu = args.get("imu");
   if (args.has("imu-columns")) files.imu_columns = recording::ColumnMapping::parse(args.get("imu-columns"));
@@ -118,12 +172,39 @@ int run_replay(const Args& args) {
   files.ots_format = format == "csv" ? bench::PoseFileFormat::kCsv
                      : format == "poses" ? bench::PoseFileFormat::kPoses
                                          : bench::PoseFileFormat::kOtsimu;
+  // A mapping that the chosen format would ignore is an error, not a silent default.
+  for (const char* key : {"ots-columns", "truth-columns"})
+    if (args.has(key) && files.ots_format != bench::PoseFileFormat::kCsv)
+      throw UsageError(std::string("otsimu replay: --") + key + " describes a generic CSV: it needs --format csv (now --format " +
+                       format + ")");
   if (args.has("ots-columns")) files.ots_columns = recording::ColumnMapping::parse(args.get("ots-columns"));
   if (args.has("truth-columns")) files.truth_columns = recording::ColumnMapping::parse(args.get("truth-columns"));
   if (files.ots_format == bench::PoseFileFormat::kCsv && !files.ots_columns)
     throw UsageError("otsimu replay: --format csv needs --ots-columns SPEC");
   if (args.has("truth")) files.truth = args.get("truth");
   files.read.max_bad_fraction = args.get_double("max-bad-fraction");
+  return files;
+}
+
+bench::FaultInjection fault_injection(const Args& args, TimeNs default_from_ns, TimeNs t0_ns) {
+  bench::FaultInjection f;
+  if (args.has("inject-bias-step")) f.bias_step_rad_s = *parse_vec3(args.get("inject-bias-step")) * kRadPerDeg;
+  if (args.has("inject-bias-ramp")) f.bias_ramp_rad_s2 = *parse_vec3(args.get("inject-bias-ramp")) * kRadPerDeg;
+  if (args.has("inject-dropouts")) f.dropout_probability = args.get_double("inject-dropouts");
+  f.at_ns = args.has("inject-from") ? t0_ns + s_to_ns(args.get_double("inject-from")) : default_from_ns;
+  f.seed = static_cast<std::uint64_t>(args.get_int("seed"));
+  return f;
+}
+
+}  // namespace
+
+int run_replay(const Args& args) {
+  // Everything that can be wrong with the inputs is found before --out is touched.
+  if (args.has("occlude") == args.has("windows"))
+    throw UsageError("otsimu replay: give the occlusion as --occlude START:END (repeatable) or as --windows N:L:V, one of them");
+  std::vector<std::pair<double, double>> windows;
+  for (const std::string& w : args.get_all("occlude")) windows.push_back(*parse_window(w));
+  const bench::RecordingFiles files = recording_files(args);
 
   bench::ReplayCalibration cal;
   if (args.has("calibration")) cal = bench::load_replay_calibration(args.get("calibration"));
@@ -137,6 +218,10 @@ int run_replay(const Args& args) {
     const bench::KalibrImu k = bench::load_kalibr_imu(args.get("imu-params"));
     bench::apply_kalibr_imu(k, set.sensors.imu1);
     bench::apply_kalibr_imu(k, set.sensors.imu2);
+    if (k.gyroscope_random_walk && *k.gyroscope_random_walk == 0)
+      std::cerr << "otsimu replay: warning: " << args.get("imu-params")
+                << ": gyroscope_random_walk is 0: the filters will take the gyro bias as constant and stop learning it "
+                   "(an Allan deviation over too short a record reads 0; use a longer still recording or a datasheet value)\n";
   }
   std::vector<bench::FilterSpec> specs;
   for (const std::string& name : split_names(args.get("filter"))) {
@@ -147,13 +232,12 @@ int run_replay(const Args& args) {
     specs.push_back(spec);
   }
   set.sensors.filters = specs;
-  set.occlude_s = windows;
-  set.rest_s = args.has("rest") ? args.get_double("rest") : cal.rest_s.value_or(5.0);
   set.calibration = cal.fusion;
   set.tip_dir_M = cal.fusion.p_MT_M;
   set.instrument_length_m = cal.instrument_length_mm ? *cal.instrument_length_mm * 1e-3
                             : cal.tip_given          ? cal.fusion.p_MT_M.norm()
                                                      : set.sensors.instrument_length_mm * 1e-3;
+  if (args.has("ots-rate")) set.ots_rate_hz = args.get_double("ots-rate");
 
   const bench::Recording rec = bench::read_recording(files);
   for (const recording::ReadReport& r : rec.reports)
@@ -165,26 +249,67 @@ int run_replay(const Args& args) {
                      return s;
                    }() << "\n";
 
+  // The start-up rest: given, from the calibration file, found in the data, or 5 s.
+  std::string rest_source;
+  if (args.has("rest") && args.get("rest") == "auto") {
+    const bench::RestDetection r = bench::detect_startup_rest(rec.stream);
+    set.rest_s = ns_to_s(r.end_ns - rec.t0_ns);
+    rest_source = "found in the data (gyro and accelerometer still)";
+  } else if (args.has("rest")) {
+    set.rest_s = std::stod(args.get("rest"));
+    rest_source = "--rest";
+  } else {
+    set.rest_s = cal.rest_s.value_or(5.0);
+    rest_source = cal.rest_s ? "calibration file" : "default";
+  }
+  const TimeNs rest_end = rec.t0_ns + s_to_ns(set.rest_s);
+  bench::check_rest_units(rec.stream, rec.t0_ns, rest_end, files.imu.string());
+
+  // Windows placed during movement: the recording's movement column, else the gyro.
+  std::string movement_source;
+  if (args.has("windows")) {
+    std::vector<Vec3> rest_rates;
+    for (const ImuSample& x : rec.stream.imu)
+      if (x.imu == ImuId::I2 && x.t_ns <= rest_end) rest_rates.push_back(x.gyro_rad_s);
+    Vec3 bias = Vec3::Zero();
+    for (const Vec3& w : rest_rates) bias += w / static_cast<double>(rest_rates.size());
+    const std::vector<bench::Span> movement =
+        rec.movement.empty() ? bench::movement_from_gyro(rec.stream, bias) : rec.movement;
+    movement_source = rec.movement.empty() ? "gyro rate above 0.1 rad/s" : "the recording's movement column";
+    const TimeNs end = std::min(rec.stream.imu.back().t_ns, rec.stream.ots.back().t_ns);
+    for (const auto& [a, b] : bench::place_windows(movement, rest_end, end, *parse_placement(args.get("windows"))))
+      windows.emplace_back(ns_to_s(a - rec.t0_ns), ns_to_s(b - rec.t0_ns));
+  }
+  set.occlude_s = windows;
+
   // The filters' OTS noise, first source that has it.
   std::string ots_noise_source;
-  const TimeNs rest_end = rec.t0_ns + s_to_ns(set.rest_s);
+  const bool motion = args.get("motion-calibration") == "on";
+  set.motion_calibration = motion;
+  if (args.has("time-offset")) set.motion.given_offset_s = args.get_double("time-offset") * 1e-3;
+  set.motion.ots_noise_floor_rad = args.get_double("ots-noise-floor-deg") * kRadPerDeg;
   if (args.has("ots-noise-deg") || cal.ots_orientation_sigma_deg) {
     const double sigma = (args.has("ots-noise-deg") ? args.get_double("ots-noise-deg") : *cal.ots_orientation_sigma_deg) * kRadPerDeg;
     set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
     ots_noise_source = args.has("ots-noise-deg") ? "--ots-noise-deg" : "calibration file";
+    set.motion.ots_noise = false;
   } else if (args.has("sensors") && set.sensors.ots.model == bench::OtsSpec::Model::kPose) {
     const double sigma = set.sensors.ots.orientation_noise_deg * kRadPerDeg;
     set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
     ots_noise_source = "--sensors (pose model)";
+    set.motion.ots_noise = false;
+  } else if (motion) {
+    ots_noise_source = "estimated from the visible motion";
   } else if (const auto cov = bench::ots_orientation_cov_at_rest(rec.stream, rec.t0_ns, rest_end)) {
     set.ots_cov_theta_O = *cov;
-    ots_noise_source = "estimated over the start-up rest";
+    ots_noise_source = "estimated over the start-up rest (too small in motion on a real rig)";
   } else {
     ots_noise_source = "default 0.12 deg (too few frames in the rest to estimate it)";
     std::cerr << "otsimu replay: warning: OTS noise: " << ots_noise_source << "\n";
   }
   if (!args.has("calibration"))
-    std::cerr << "otsimu replay: warning: no --calibration: R_MI2 = R_OI1 = identity, accelerometer biases 0"
+    std::cerr << "otsimu replay: warning: no --calibration: R_MI2 = R_OI1 = identity"
+              << (motion ? " before the motion calibration" : "") << ", accelerometer biases 0"
               << (cal.tip_given ? "" : ", tip along +z of the marker") << ", rest " << set.rest_s << " s\n";
   else if (!cal.defaulted.empty()) {
     std::cerr << "otsimu replay: warning: " << cal.source << " does not give";
@@ -194,16 +319,33 @@ int run_replay(const Args& args) {
   if (!args.has("sensors") && !args.has("imu-params"))
     std::cerr << "otsimu replay: warning: no --sensors or --imu-params: the filters assume the project's default IMU "
                  "(EBIMU-class) noise\n";
+  set.faults = fault_injection(args, rest_end, rec.t0_ns);
 
-  const bench::ReplayResult result = bench::replay(rec, set);
+  bench::ReplayResult result;
+  try {
+    result = bench::replay(rec, set);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("otsimu replay: ") + e.what());
+  }
+  if (result.motion && !result.motion->ots_noise_note.empty() && result.motion->ots_sigma_rad > 0)
+    ots_noise_source += " (" + result.motion->ots_noise_note + ")";
 
   if (interrupted()) throw Interrupted{};  // Ctrl-C during the work: nothing written
   OutputDir out(args.get("out"));
   Json summary = Json::object();
   summary["command"] = "replay";
   Json rj = bench::replay_inputs_json(rec, result, cal);
-  rj["ots_noise_deg"] = std::sqrt(set.ots_cov_theta_O.trace() / 3.0) * kDegPerRad;
+  rj["ots_noise_deg"] = std::sqrt(result.ots_cov_theta_O.trace() / 3.0) * kDegPerRad;
+  rj["ots_noise_per_rad_s_deg"] = result.ots_sigma_per_rad_s * kDegPerRad;
   rj["ots_noise_source"] = ots_noise_source;
+  rj["rest_source"] = rest_source;
+  if (!movement_source.empty()) rj["windows_placed_by"] = movement_source;
+  if (set.ots_rate_hz) {
+    rj["ots_rate_hz"] = *set.ots_rate_hz;
+    rj["ots_thinned_out"] = result.ots_thinned_out;
+  }
+  if (result.motion) rj["motion_calibration"] = bench::motion_calibration_json(*result.motion);
+  if (set.faults.any()) rj["faults"] = bench::fault_json(set.faults, rec.t0_ns, result.faults_hidden);
   summary["replay"] = rj;
   Json sj = Json::object();
   sj["name"] = result.variant.scenario.name;
@@ -214,8 +356,11 @@ int run_replay(const Args& args) {
   vj.erase("ots_noise_about_stage_axis_deg");           // needs the stage axis: simulations only
   vj.erase("ots_predicted_noise_about_stage_axis_deg");
   vj.erase("gyro_bias_drift_since_rest_deg_s");         // needs the true bias
-  if (!rec.truth) vj.erase("rms_visible_raw_ots_deg");  // the OTS against itself
+  if (!rec.truth && !set.ots_rate_hz) vj.erase("rms_visible_raw_ots_deg");  // the OTS against itself
   vj["calibration"] = rj.at("calibration");
+  Json health_json = Json::object();
+  for (const auto& [name, lines] : bench::health_warnings(result.variant)) health_json[name] = Json::array_of(lines);
+  vj["health_warnings"] = health_json;
   Json variants = Json::array();
   variants.push_back(vj);
   sj["variants"] = variants;
@@ -233,11 +378,22 @@ int run_replay(const Args& args) {
   if (interrupted()) throw Interrupted{};  // the staged files are dropped
   out.commit();
 
+  if (result.motion) std::cout << bench::motion_calibration_text(*result.motion);
   std::cout << bench::tracking_table(all);
   std::cout << "reference: " << result.reference << "; " << result.ots_withheld << " of " << result.ots_visible_recorded
-            << " visible OTS frames withheld in " << windows.size() << " window(s); OTS noise "
-            << fmt(std::sqrt(set.ots_cov_theta_O.trace() / 3.0) * kDegPerRad, 3) << " deg (" << ots_noise_source
-            << ")\n";
+            << " visible OTS frames withheld in " << set.occlude_s.size() << " window(s)";
+  if (args.has("windows")) {
+    std::cout << " (placed by " << movement_source << ":";
+    for (const auto& [a, b] : set.occlude_s) std::cout << " " << fmt(a, 1) << "-" << fmt(b, 1);
+    std::cout << " s)";
+  }
+  std::cout << "; rest " << fmt(set.rest_s, 2) << " s (" << rest_source << "); OTS noise "
+            << fmt(std::sqrt(result.ots_cov_theta_O.trace() / 3.0) * kDegPerRad, 4) << " deg";
+  if (result.ots_sigma_per_rad_s > 0) std::cout << " + " << fmt(result.ots_sigma_per_rad_s * kDegPerRad, 4) << " deg per rad/s";
+  std::cout << " (" << ots_noise_source << ")\n";
+  if (set.faults.any()) std::cout << "faults injected from " << fmt(ns_to_s(set.faults.at_ns - rec.t0_ns), 2) << " s\n";
+  const std::string health = bench::health_text(result.variant);
+  std::cout << (health.empty() ? "health: no warnings\n" : health);
   std::cerr << "wrote " << out.committed_files().size() << " files to " << out.out().string() << "\n";
   return kExitOk;
 }

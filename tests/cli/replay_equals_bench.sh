@@ -12,7 +12,7 @@ mkdir -p "$work"
 "$otsimu" calibrate "$scenario" --run 0 --out "$work/cal" >/dev/null
 "$otsimu" bench "$scenario" --runs 1 --quiet --no-plots --out "$work/bench" >"$work/bench.txt"
 "$otsimu" replay --imu "$work/sim/imu.csv" --ots "$work/sim/ots.csv" --truth "$work/sim/truth.csv" --rest 2 \
-  --calibration "$work/cal/calibration.json" --sensors "$scenario" --filter paper,eskf,gyro --occlude 8:12 \
+  --calibration "$work/cal/calibration.json" --sensors "$scenario" --filter paper,eskf,gyro --occlude 8:12 --motion-calibration off \
   --no-plots --out "$work/replay" >"$work/replay.txt" 2>/dev/null
 # The table rows of the three filters, without the variant label: rate mean/rms/p95, predicted,
 # tip error, visible RMS fused / OTS, NEES, as printed (4 decimals for the rates).
@@ -29,7 +29,7 @@ scenario=$data/replay_short.yaml
 "$otsimu" simulate "$scenario" --out "$work/sim_truth" >/dev/null
 "$otsimu" bench "$scenario" --runs 1 --quiet --no-plots --out "$work/bench_truth" >"$work/bench_truth.txt"
 "$otsimu" replay --imu "$work/sim_truth/imu.csv" --ots "$work/sim_truth/ots.csv" --truth "$work/sim_truth/truth.csv" \
-  --calibration "$work/sim_truth/calibration.yaml" --sensors "$scenario" --filter paper,eskf,gyro --occlude 8:12 \
+  --calibration "$work/sim_truth/calibration.yaml" --sensors "$scenario" --filter paper,eskf,gyro --occlude 8:12 --motion-calibration off \
   --no-plots --out "$work/replay_truth" >"$work/replay_truth.txt" 2>/dev/null
 if ! diff <(rows "$work/bench_truth.txt") <(rows "$work/replay_truth.txt"); then
   echo "replay with simulate's calibration.yaml and bench differ (< bench, > replay)"; exit 1
