@@ -1,6 +1,8 @@
 # One Catch2 executable per test folder. Every test gets the folder's ctest label; tests tagged
 # [slow] (long Monte Carlo checks) are registered a second time under the label `slow` instead,
 # so that `ctest -LE slow` is the quick default run and `ctest -L slow` the long one.
+# Each case is its own ctest entry, named after the case, so case names must survive a CMake
+# list: no `;`, no `[` or `]` outside the tags (catch.every_case_once below checks this).
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
@@ -19,10 +21,23 @@ function(otsimu_test_folder name folder label)
   add_executable(${name} ${srcs})
   target_link_libraries(${name} PRIVATE otsimu_test_main ${ARGN})
   otsimu_target_defaults(${name})
-  catch_discover_tests(${name} TEST_SPEC "~[slow]" PROPERTIES LABELS ${label}
-    DISCOVERY_TIMEOUT 60)
-  catch_discover_tests(${name} TEST_SPEC "[slow]" TEST_PREFIX "slow:" PROPERTIES LABELS slow
-    DISCOVERY_TIMEOUT 60)
+  # --warn NoTests: an entry whose name matches no case fails (exit 2) instead of passing empty.
+  catch_discover_tests(${name} TEST_SPEC "~[slow]" EXTRA_ARGS --warn NoTests
+    PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  # The [slow] discovery only where a source has the tag: elsewhere it finds nothing and warns.
+  # (tools/build.sh re-runs cmake, so a folder's first [slow] case is picked up on the next build.)
+  set(has_slow FALSE)
+  foreach(src IN LISTS srcs)
+    file(STRINGS ${src} slow_lines REGEX "\\[slow\\]" LIMIT_COUNT 1)
+    if(slow_lines)
+      set(has_slow TRUE)
+    endif()
+  endforeach()
+  if(has_slow)
+    catch_discover_tests(${name} TEST_SPEC "[slow]" TEST_PREFIX "slow:" EXTRA_ARGS --warn NoTests
+      PROPERTIES LABELS slow DISCOVERY_TIMEOUT 60)
+  endif()
+  set_property(GLOBAL APPEND PROPERTY otsimu_catch_executables $<TARGET_FILE:${name}>)
 endfunction()
 
 otsimu_test_folder(test_fusion fusion unit otsimu::fusion)
@@ -36,6 +51,14 @@ otsimu_test_folder(test_regression regression regression otsimu::bench)
 if(TARGET otsimu::render)
   otsimu_test_folder(test_render sim/render render otsimu::render otsimu::bench)
 endif()
+
+# Every Catch case, [slow] ones included, is run by exactly one ctest entry and every entry runs
+# exactly one case: a name CMake splits or merges would otherwise pass silently.
+get_property(catch_executables GLOBAL PROPERTY otsimu_catch_executables)
+add_test(NAME catch.every_case_once COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}
+  -DTEST_DIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_ctest_counts.cmake
+  ${catch_executables})
+set_tests_properties(catch.every_case_once PROPERTIES LABELS unit)
 
 # The command line: exit codes and messages for bad input, nothing written to --out on error.
 if(TARGET otsimu)

@@ -65,7 +65,7 @@ TEST_CASE("Doubles round-trip exactly through their shortest text", "[json]") {
   CHECK(json_number(1e21) == "1e+21");
 }
 
-TEST_CASE("Non-finite numbers are written as null; integers stay exact", "[json]") {
+TEST_CASE("Non-finite numbers are written as null, and integers stay exact", "[json]") {
   Json j = Json::object();
   j["nan"] = std::nan("");
   j["inf"] = std::numeric_limits<double>::infinity();

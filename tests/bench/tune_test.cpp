@@ -101,7 +101,7 @@ TEST_CASE("CMA-ES is deterministic for a seed and differs between seeds", "[tune
   CHECK(r1.evaluations[1].x != r3.evaluations[1].x);
 }
 
-TEST_CASE("CMA-ES: a budget of 1 evaluates only the start; bad options are errors", "[tune]") {
+TEST_CASE("CMA-ES: a budget of 1 evaluates only the start, and bad options are errors", "[tune]") {
   const Eigen::VectorXd c = Eigen::VectorXd::Ones(2), a = Eigen::VectorXd::Ones(2);
   CmaesOptions o;
   o.budget = 1;
@@ -143,7 +143,7 @@ TEST_CASE("Parameter space: log scales, defaults, and clear errors for bad names
   CHECK(parse_objective("nees") == TuneObjective::kNees);
 }
 
-TEST_CASE("Held-out variant: the last by default, by label, none; unknown labels are errors", "[tune]") {
+TEST_CASE("Held-out variant: the last by default, by label or none, and unknown labels are errors", "[tune]") {
   const auto v = load_scenario(kSynthetic);
   REQUIRE(v.size() == 3u);
   CHECK(choose_holdout(v, "") == std::optional<std::size_t>(2));

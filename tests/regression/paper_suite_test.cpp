@@ -56,7 +56,7 @@ std::vector<VariantRates> run_file(const std::string& name, bool truth_calibrati
 
 }  // namespace
 
-TEST_CASE("Table 4: divergence falls with accumulation time; eskf <= paper < gyro", "[regression]") {
+TEST_CASE("Table 4: divergence falls with accumulation time, and eskf <= paper < gyro", "[regression]") {
   const auto v = run_file("table4.yaml");
   REQUIRE(v.size() == 3);
   // Table 4's ordering (5 s > 10 s > 20 s) for the paper's filter. The RMS over runs is the

@@ -56,7 +56,7 @@ TEST_CASE("A model without the testbed's parts is rejected by name", "[sim][test
   }
 }
 
-TEST_CASE("An occluder in the line of sight hides spheres; moving it away restores them", "[sim][testbed][occlusion]") {
+TEST_CASE("An occluder in the line of sight hides spheres, moving it away restores them", "[sim][testbed][occlusion]") {
   World w = World::load(default_testbed_model_path());
   Testbed tb(w);
   // Default pose: nothing lies between the lenses and the marker front.

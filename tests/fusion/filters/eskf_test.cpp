@@ -324,7 +324,7 @@ TEST_CASE("eskf rejects and counts duplicate and out-of-order timestamps", "[fil
   CHECK(dirty.covariance() == clean.covariance());
 }
 
-TEST_CASE("eskf handles OTS latency by time; the paper filter (as written) does not", "[filters][eskf][latency]") {
+TEST_CASE("eskf handles OTS latency by time, the paper filter (as written) does not", "[filters][eskf][latency]") {
   // A fast sine (10 deg, 2 s period: up to 31 deg/s) and 40 ms latency: used at arrival, a frame
   // is up to 31 * 0.04 = 1.3 deg old. Orientation RMS over the visible run, after 2 s of settling.
   SyntheticOptions o;

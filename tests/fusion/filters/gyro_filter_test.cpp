@@ -31,7 +31,7 @@ TEST_CASE("gyro filter follows the OTS while visible", "[filters][gyro]") {
   CHECK(f.diagnostics().ots_accepted == 61);
 }
 
-TEST_CASE("gyro filter dead-reckons with the start-up bias; its covariance grows as derived",
+TEST_CASE("gyro filter dead-reckons with the start-up bias, and its covariance grows as derived",
           "[filters][gyro][occlusion]") {
   // A still marker and a start-up bias 0.1 deg/s off per axis. Dead reckoning from the frame at
   // 1.95 s: dtheta_O(t) = -R_OI2 db t (+ gyro noise), so the error angle is |db| t, and

@@ -57,7 +57,8 @@ TEST_CASE("rotate_by_body_rate: A is the O-frame error's sensitivity to a rate e
   CHECK(jacobian_mismatch(Ja, Jn) < kTol);
 }
 
-TEST_CASE("eskf prediction: F = [I B; 0 I] with B = A [J_omega_bias, J_omega_scale]", "[filters][jacobian]") {
+TEST_CASE("eskf prediction: F has rows (I, B) and (0, I) with B = A (J_omega_bias, J_omega_scale)",
+          "[filters][jacobian]") {
   const double dt = 0.01;
   // Output: (dtheta_O, db, ds) of the propagated nominal state.
   const auto f = [&](const EskfState& v) {
@@ -160,7 +161,7 @@ TEST_CASE("paper bias least squares: J_k and Phi_k are the sensitivities of e_k"
   CHECK(so3::angle_between(q, s.q_gyro) < 1e-12);
 }
 
-TEST_CASE("wrap_angle maps into (-pi, pi]", "[filters]") {
+TEST_CASE("wrap_angle maps into -pi < angle <= pi", "[filters]") {
   CHECK(models::wrap_angle(kPi) == Approx(kPi));
   CHECK(models::wrap_angle(-kPi) == Approx(kPi));
   CHECK(models::wrap_angle(3.0 * kPi + 0.1) == Approx(-kPi + 0.1));

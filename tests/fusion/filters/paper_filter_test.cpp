@@ -14,7 +14,7 @@ double rel_s(const SyntheticOptions& o, TimeNs t) { return ns_to_s(t - o.t0_ns);
 bool at_time(const SyntheticOptions& o, TimeNs t, double t_s) { return std::abs(rel_s(o, t) - t_s) < 1e-6; }
 }  // namespace
 
-TEST_CASE("paper filter: first frame initialises; cov_theta_O is its Euler P mapped to the O frame",
+TEST_CASE("paper filter: first frame initialises, and cov_theta_O is its Euler P mapped to the O frame",
           "[filters][paper]") {
   SyntheticOptions o;
   o.duration_s = 0.5;

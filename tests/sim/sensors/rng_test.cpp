@@ -25,7 +25,7 @@ TEST_CASE("A stream is fixed by (seed, run, name) alone", "[rng]") {
   CHECK(Rng::for_stream(1, 2, "x")() != Rng::for_stream(2, 1, "x")());
 }
 
-TEST_CASE("Child streams ignore how far the parent has advanced; reset replays", "[rng]") {
+TEST_CASE("Child streams ignore how far the parent has advanced, and reset replays", "[rng]") {
   Rng parent = Rng::for_stream(1, 0, "ots");
   const Rng c0 = parent.child("noise");
   for (int i = 0; i < 10; ++i) (void)parent();

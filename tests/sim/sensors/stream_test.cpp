@@ -44,7 +44,7 @@ bool same_bits(const Quat& a, const Quat& b) {
 
 }  // namespace
 
-TEST_CASE("Same seed gives a bit-identical stream; other seeds or runs differ", "[stream]") {
+TEST_CASE("Same seed gives a bit-identical stream, other seeds or runs differ", "[stream]") {
   const SensorRun a = simulate_sensors(ten_seconds(), suite(), 42, 0);
   const SensorRun b = simulate_sensors(ten_seconds(), suite(), 42, 0);
   CHECK(format_imu_csv(a.stream.imu) == format_imu_csv(b.stream.imu));
