@@ -27,6 +27,11 @@ add_library(mujoco::mujoco ALIAS otsimu_mujoco)
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
+# HDF5 recordings (bench/hdf5_recording.cpp) through the C API. FindHDF5 test-compiles a C
+# program, so C is enabled, though the project compiles no C. hdf5::hdf5 is visible to bench
+# (which links it privately) and to the tests (which write small HDF5 files).
+enable_language(C)
+find_package(HDF5 REQUIRED COMPONENTS C)
 
 # Paths the binaries need at run time (models, scenarios, the shared recordings for tests).
 set(OTSIMU_SOURCE_DIR "${PROJECT_SOURCE_DIR}")

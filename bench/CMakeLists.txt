@@ -9,6 +9,9 @@ if(TARGET otsimu::render)
 endif()
 target_compile_definitions(otsimu_bench PUBLIC OTSIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 otsimu_target_defaults(otsimu_bench)
+# HDF5 recordings (hdf5_recording.cpp, the C API; found in the top CMakeLists.txt). Private: the
+# header exposes no HDF5 types.
+target_link_libraries(otsimu_bench PRIVATE hdf5::hdf5)
 
 file(GLOB OTSIMU_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 if(OTSIMU_CLI_SOURCES)

@@ -12,6 +12,7 @@ packages=(
   libbenchmark-dev                  # Google Benchmark for the speed targets
   libosmesa6-dev                    # offscreen rendering context
   libpng-dev                        # PNG plots and frames
+  libhdf5-dev                       # HDF5 recordings (BROAD dataset), read with the C API
   ffmpeg                            # MP4 clips and ffprobe in the render tests
 )
 
