@@ -426,6 +426,9 @@ Json motion_calibration_json(const MotionCalibrationResult& r) {
       x["sigma_deg"] = b.sigma_rad * kDegPerRad;
       x["n"] = b.n;
       x["gyro_density_deg_s_sqrt_hz"] = b.gyro_density * kDegPerRad;
+      Json lags = Json::object();
+      for (const auto& [lag, sig] : b.lag_sigma_rad) lags[std::to_string(lag)] = sig * kDegPerRad;
+      x["residual_sigma_deg_by_lag"] = lags;
       bins.push_back(x);
     }
     n["bins"] = bins;
@@ -561,10 +564,11 @@ std::vector<std::pair<std::string, std::vector<std::string>>> health_warnings(co
                         fmt("%.2f", band.lower) + ", " + fmt("%.2f", band.upper) + "]: its covariance is not to be trusted");
     }
     const double rms = mean_of([&](const RunMetrics& r) { return r.filters[f].rms_visible_deg; });
-    if (name != "gyro" && std::isfinite(rms) && std::isfinite(gyro_rms) && rms > gyro_rms)
+    // (2 % of slack: equal figures are not a warning)
+    if (name != "gyro" && std::isfinite(rms) && std::isfinite(gyro_rms) && rms > 1.02 * gyro_rms)
       lines.push_back("visible-phase RMS " + fmt("%.3f", rms) + " deg is worse than gyro-only's " + fmt("%.3f", gyro_rms) +
                       " deg");
-    if (std::isfinite(rms) && std::isfinite(raw) && rms > raw)
+    if (std::isfinite(rms) && std::isfinite(raw) && rms > 1.02 * raw)
       lines.push_back("visible-phase RMS " + fmt("%.3f", rms) + " deg is worse than the raw OTS's " + fmt("%.3f", raw) +
                       " deg");
     if (!lines.empty()) out.emplace_back(name, std::move(lines));

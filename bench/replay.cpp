@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "bench/evaluate.hpp"
+#include "bench/hdf5_recording.hpp"
 #include "bench/runner.hpp"
 #include "bench/yaml_strict.hpp"
 #include "fusion/calibration/static_detection.hpp"
@@ -121,6 +122,28 @@ bool OrientationSeries::at(TimeNs t, Quat& q) const {
 
 Recording read_recording(const RecordingFiles& f) {
   Recording rec;
+  if (!f.hdf5.empty()) {
+    recording::Hdf5Recording h =
+        recording::read_hdf5_recording(f.hdf5, recording::Hdf5Layout::parse(f.hdf5_layout), f.read);
+    if (h.imu.empty()) throw std::invalid_argument(f.hdf5.string() + ": no IMU sample");
+    rec.stream.imu = std::move(h.imu);
+    rec.stream.ots = std::move(h.ots);
+    // The movement column as spans of consecutive 1s.
+    for (std::size_t i = 0; i < h.movement.size();) {
+      if (!h.movement[i]) {
+        ++i;
+        continue;
+      }
+      std::size_t j = i;
+      while (j + 1 < h.movement.size() && h.movement[j + 1]) ++j;
+      rec.movement.emplace_back(h.movement_t_ns[i], h.movement_t_ns[j]);
+      i = j + 1;
+    }
+    rec.reports.push_back(std::move(h.imu_report));
+    rec.reports.push_back(std::move(h.ots_report));
+    rec.t0_ns = std::min(rec.stream.imu.front().t_ns, rec.stream.ots.front().t_ns);
+    return rec;
+  }
   std::vector<ImuSample> imu1, imu2;
   if (!f.imu_columns) {
     // Both IMUs from otsimu's imu.csv, each read through its own `sensor` selection.

@@ -48,6 +48,10 @@ enum class PoseFileFormat {
 };
 
 struct RecordingFiles {
+  // An HDF5 file holding both streams (bench/hdf5_recording.hpp, e.g. a BROAD trial); when set,
+  // imu / ots below are not read.
+  std::filesystem::path hdf5;
+  std::string hdf5_layout = "broad";
   // IMU2 (on the marker). Without imu_columns: otsimu's imu.csv, both IMUs by its `sensor`
   // column. With: a generic CSV of IMU2 alone.
   std::filesystem::path imu;

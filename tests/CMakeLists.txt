@@ -120,6 +120,15 @@ if(TARGET otsimu)
       $<TARGET_FILE:otsimu> ${CMAKE_CURRENT_BINARY_DIR}/cli_sanity ${case})
     set_tests_properties(cli.replay_sanity_${case} PROPERTIES LABELS unit)
   endforeach()
+  # A real rig: BROAD (../shared/data/broad). A short cut end to end by default; the targets of the
+  # README's section "A real rig: BROAD" on the three whole trials under the slow label.
+  set(broad ${PROJECT_SOURCE_DIR}/../shared/data/broad)
+  add_test(NAME cli.broad_short COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/broad_short.sh $<TARGET_FILE:otsimu> ${broad}
+    ${CMAKE_CURRENT_BINARY_DIR}/cli_broad_short)
+  set_tests_properties(cli.broad_short PROPERTIES LABELS unit)
+  add_test(NAME cli.broad_targets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/broad_targets.sh $<TARGET_FILE:otsimu> ${broad}
+    ${CMAKE_CURRENT_BINARY_DIR}/cli_broad_targets)
+  set_tests_properties(cli.broad_targets PROPERTIES LABELS slow)
   set_tests_properties(cli.replay_bad_window cli.replay_bad_filter cli.replay_missing_file cli.replay_rejected
     cli.replay_rejected_lines cli.replay_bad_calibration cli.replay_equals_bench cli.pivot cli.allan_too_short
     PROPERTIES LABELS unit)

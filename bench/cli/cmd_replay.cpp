@@ -9,6 +9,7 @@
 #include "bench/cli/cli_common.hpp"
 #include "bench/json.hpp"
 #include "bench/output_dir.hpp"
+#include "bench/hdf5_recording.hpp"
 #include "bench/replay.hpp"
 #include "bench/report.hpp"
 #include "fusion/filters/filters.hpp"
@@ -106,6 +107,9 @@ void add_replay(CommandSet& cmds) {
   c.option("imu", "FILE", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns");
   c.option("imu1", "FILE", "IMU1 (on the OTS) as CSV with the same --imu-columns");
   c.option("ots", "FILE", "OTS poses of the marker, in --format");
+  c.option("hdf5", "FILE", "instead of --imu/--ots: one HDF5 file with both streams (e.g. a BROAD trial)");
+  c.option("hdf5-layout", "SPEC", "its dataset names: 'broad', or gyro=D,accel=D,quat=D[:xyzw],pos=D,movement=D,rate=ATTR")
+      .default_value("broad");
   c.option("truth", "FILE", "independent reference orientation, in --format (otsimu: truth.csv)");
   c.option("format", "NAME", "layout of --ots and --truth").choices({"otsimu", "csv", "poses"}).default_value("otsimu");
   c.option("imu-columns", "SPEC", "column mapping of a generic IMU CSV (grammar in scenarios/README.md)");
@@ -158,9 +162,20 @@ namespace {
 
 // --imu/--ots, and what each column mapping applies to.
 bench::RecordingFiles recording_files(const Args& args) {
-  if (!args.has("imu") || !args.has("ots"))
-    throw UsageError("otsimu replay: give the recording as --imu FILE and --ots FILE");
   bench::RecordingFiles files;
+  files.read.max_bad_fraction = args.get_double("max-bad-fraction");
+  if (args.has("hdf5")) {
+    for (const char* key : {"imu", "ots", "imu1", "truth", "imu-columns", "ots-columns", "truth-columns", "format"})
+      if (args.has(key))
+        throw UsageError(std::string("otsimu replay: --hdf5 holds both streams: --") + key + " cannot go with it");
+    files.hdf5 = args.get("hdf5");
+    files.hdf5_layout = args.get("hdf5-layout");
+    recording::Hdf5Layout::parse(files.hdf5_layout);  // a bad layout before anything is read
+    return files;
+  }
+  if (args.has("hdf5-layout")) throw UsageError("otsimu replay: --hdf5-layout describes --hdf5 FILE, which is not given");
+  if (!args.has("imu") || !args.has("ots"))
+    throw UsageError("otsimu replay: give the recording as --imu FILE and --ots FILE, or as --hdf5 FILE");
   files.imu = args.get("imu");
   if (args.has("imu-columns")) files.imu_columns = recording::ColumnMapping::parse(args.get("imu-columns"));
   if (args.has("imu1")) {
@@ -182,7 +197,6 @@ bench::RecordingFiles recording_files(const Args& args) {
   if (files.ots_format == bench::PoseFileFormat::kCsv && !files.ots_columns)
     throw UsageError("otsimu replay: --format csv needs --ots-columns SPEC");
   if (args.has("truth")) files.truth = args.get("truth");
-  files.read.max_bad_fraction = args.get_double("max-bad-fraction");
   return files;
 }
 
@@ -263,7 +277,7 @@ int run_replay(const Args& args) {
     rest_source = cal.rest_s ? "calibration file" : "default";
   }
   const TimeNs rest_end = rec.t0_ns + s_to_ns(set.rest_s);
-  bench::check_rest_units(rec.stream, rec.t0_ns, rest_end, files.imu.string());
+  bench::check_rest_units(rec.stream, rec.t0_ns, rest_end, files.hdf5.empty() ? files.imu.string() : files.hdf5.string());
 
   // Windows placed during movement: the recording's movement column, else the gyro.
   std::string movement_source;
@@ -349,7 +363,7 @@ int run_replay(const Args& args) {
   summary["replay"] = rj;
   Json sj = Json::object();
   sj["name"] = result.variant.scenario.name;
-  sj["file"] = files.ots.string();
+  sj["file"] = files.hdf5.empty() ? files.ots.string() : files.hdf5.string();
   sj["experiment"] = "tracking";
   Json vj = bench::tracking_variant_json(result.variant);
   vj.erase("paper_divergence_rate_deg_s");

@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -291,31 +292,42 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
                                     const MotionCalibrationOptions& o) {
   OtsNoiseEstimate e;
   const TimeNs d = offset_ns(offset_s);
-  // Per increment: the speed, the residual over it (lag 1) and over it and the next one together
-  // (lag 2, when they are contiguous). Per axis, E r^2 = 2 sigma_ots^2 + q L dt: the OTS noise
-  // enters once per end, the gyro's error (white noise and what grows with the rate) with the
-  // interval's length, so the two lags separate them.
+  // Per increment: the speed, and the residual over it and over it and the next L - 1 contiguous
+  // ones (lags L = 1, 2, 4, 8, 16: 50-800 ms at 20 Hz). Per axis, E r^2 = 2 sigma_ots^2 + q L dt:
+  // the OTS noise enters once per end, the gyro's error (white noise and what grows with the
+  // rate) with the interval's length. A tracker's error is often correlated over tens of ms too,
+  // which also grows with short lags and then stops: q is taken from the two longest lags with
+  // enough data, where that has settled, and what the filters meet over one frame interval
+  // beyond q dt is the OTS's.
+  constexpr std::array<int, 5> kLags = {1, 2, 4, 8, 16};
   struct Point {
-    double rate, r1, r2, dt;  // r1, r2: |r|^2 (r2 NaN without a contiguous next increment)
+    double rate, dt;
+    std::array<double, 5> r;  // |r|^2 per lag; NaN where the increments are not contiguous
   };
   std::vector<Point> pts;
   double sum_r2 = 0.0;
-  const auto residual2 = [&](TimeNs t0, TimeNs t1, const Quat& q0, const Quat& q1, double& rate) {
+  const auto residual2 = [&](TimeNs t0, TimeNs t1, const Quat& q0, const Quat& q1, double* rate) {
     Quat dq;
     if (!gyro.rotation(t0 + d, t1 + d, G, bias, dq)) return std::numeric_limits<double>::quiet_NaN();
-    rate = so3::log(dq).norm() / ns_to_s(t1 - t0);
+    if (rate) *rate = so3::log(dq).norm() / ns_to_s(t1 - t0);
     return so3::log(dq.conjugate() * (q0.conjugate() * q1)).squaredNorm();
   };
   for (std::size_t i = 0; i < inc.size(); ++i) {
     const OrientationIncrement& k = inc[i];
-    double rate = 0, rate2 = 0;
-    const double r1 = residual2(k.t0_ns, k.t1_ns, k.q0_OM, k.q1_OM, rate);
-    if (!std::isfinite(r1)) continue;
-    double r2 = std::numeric_limits<double>::quiet_NaN();
-    if (i + 1 < inc.size() && inc[i + 1].t0_ns == k.t1_ns)
-      r2 = residual2(k.t0_ns, inc[i + 1].t1_ns, k.q0_OM, inc[i + 1].q1_OM, rate2);
-    sum_r2 += r1;
-    pts.push_back({rate, r1, r2, ns_to_s(k.t1_ns - k.t0_ns)});
+    Point p{};
+    p.dt = ns_to_s(k.t1_ns - k.t0_ns);
+    p.r.fill(std::numeric_limits<double>::quiet_NaN());
+    p.r[0] = residual2(k.t0_ns, k.t1_ns, k.q0_OM, k.q1_OM, &p.rate);
+    if (!std::isfinite(p.r[0])) continue;
+    std::size_t last = i;  // increments i..last are contiguous
+    for (std::size_t li = 1; li < kLags.size(); ++li) {
+      const std::size_t want = i + static_cast<std::size_t>(kLags[li]) - 1;
+      while (last < want && last + 1 < inc.size() && inc[last + 1].t0_ns == inc[last].t1_ns) ++last;
+      if (last < want) break;
+      p.r[li] = residual2(k.t0_ns, inc[want].t1_ns, k.q0_OM, inc[want].q1_OM, nullptr);
+    }
+    sum_r2 += p.r[0];
+    pts.push_back(p);
   }
   e.increments = pts.size();
   if (pts.size() < 30) return e;
@@ -331,28 +343,31 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
   };
   struct Split {
     double ots, gyro_q, dt;  // sigma_ots^2 per axis, gyro variance rate per axis [rad^2/s]
-    bool ok;
+    std::array<double, 5> m;  // per-axis residual variance per lag (NaN: too few)
   };
   const auto split = [&](std::size_t lo, std::size_t hi) {
-    std::vector<double> a, b;
-    double dt = 0;
-    for (std::size_t i = lo; i < hi; ++i) {
-      a.push_back(pts[i].r1);
-      if (std::isfinite(pts[i].r2)) b.push_back(pts[i].r2);
-      dt += pts[i].dt;
-    }
-    dt /= static_cast<double>(hi - lo);
-    const double m1 = robust_var(a), m2 = robust_var(b);
     Split sp{};
-    sp.dt = dt;
-    sp.ok = b.size() >= 10;
-    if (sp.ok) {
-      sp.gyro_q = std::max(0.0, (m2 - m1) / dt);
-      sp.ots = std::max(0.0, (m1 - sp.gyro_q * dt) / 2.0);
+    sp.m.fill(std::numeric_limits<double>::quiet_NaN());
+    double dt = 0;
+    for (std::size_t i = lo; i < hi; ++i) dt += pts[i].dt;
+    sp.dt = dt / static_cast<double>(hi - lo);
+    int top = -1;
+    for (std::size_t li = 0; li < kLags.size(); ++li) {
+      std::vector<double> v;
+      for (std::size_t i = lo; i < hi; ++i)
+        if (std::isfinite(pts[i].r[li])) v.push_back(pts[i].r[li]);
+      if (v.size() >= 10) {
+        sp.m[li] = robust_var(v);
+        top = static_cast<int>(li);
+      }
+    }
+    if (top >= 1) {
+      const auto a = static_cast<std::size_t>(top - 1), b = static_cast<std::size_t>(top);
+      sp.gyro_q = std::max(0.0, (sp.m[b] - sp.m[a]) / (static_cast<double>(kLags[b] - kLags[a]) * sp.dt));
     } else {  // one lag: all but the gyro's white noise is the OTS's
       sp.gyro_q = gyro_noise_density * gyro_noise_density;
-      sp.ots = std::max(0.0, (m1 - sp.gyro_q * dt) / 2.0);
     }
+    sp.ots = std::max(0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0);
     return sp;
   };
   // At rest (below min_moving_rate) the OTS is often far better than in motion, and a line
@@ -387,7 +402,10 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
     const double n = static_cast<double>(hi - lo);
     w2 /= n;
     const Split sp = split(lo, hi);
-    e.bins.push_back({std::sqrt(w2), std::sqrt(sp.ots), hi - lo, std::sqrt(sp.gyro_q)});
+    OtsNoiseEstimate::Bin bin{std::sqrt(w2), std::sqrt(sp.ots), hi - lo, std::sqrt(sp.gyro_q), {}};
+    for (std::size_t li = 0; li < kLags.size(); ++li)
+      if (std::isfinite(sp.m[li])) bin.lag_sigma_rad.emplace_back(kLags[li], std::sqrt(sp.m[li]));
+    e.bins.push_back(bin);
     const Eigen::Vector2d x(1.0, w2);
     A += n * x * x.transpose();
     bo += n * x * sp.ots;
@@ -416,7 +434,7 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
     const double w2 = pts[i].rate * pts[i].rate;
     const double v = 2.0 * (e.sigma0_rad * e.sigma0_rad + std::max(k2, 0.0) * w2) +
                      (std::max(pg(0), 0.0) + std::max(pg(1), 0.0) * w2) * pts[i].dt;
-    if (v > 0 && pts[i].r1 / v > 21.108) ++beyond;
+    if (v > 0 && pts[i].r[0] / v > 21.108) ++beyond;
   }
   e.tail_fraction = static_cast<double>(beyond) / static_cast<double>(moving);
   return e;

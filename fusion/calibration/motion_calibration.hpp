@@ -136,6 +136,8 @@ struct OtsNoiseEstimate {
     double sigma_rad = 0.0;        // the OTS noise that bin implies
     std::size_t n = 0;
     double gyro_density = 0.0;     // the gyro's error density there [rad/s/sqrt(Hz)]
+    // (lag in frame intervals, per-axis residual sigma over it): how the disagreement grows
+    std::vector<std::pair<int, double>> lag_sigma_rad;
   };
   std::vector<Bin> bins;
 };
@@ -149,9 +151,9 @@ GyroMapEstimate estimate_gyro_map(const GyroIntegral& gyro, std::span<const Orie
                                   double offset_s, const MotionCalibrationOptions& options = {});
 
 // The OTS noise from the residuals Log(dR_gyro^T dR_ots) of the exact gyro composition with
-// G and b over one and over two consecutive intervals: per axis E r^2 = 2 sigma(omega)^2 +
+// G and b over 1, 2, 4, 8 and 16 consecutive intervals: per axis E r^2 = 2 sigma(omega)^2 +
 // q(omega) L dt separates the OTS's share (once per end) from the gyro's (growing with the
-// interval), by robust (median) variances in speed bins. With too few contiguous pairs the gyro's
+// interval; taken from the two longest lags), by robust (median) variances in speed bins. With too few contiguous pairs the gyro's
 // share is its white noise (gyro_noise_density [rad/s/sqrt(Hz)]).
 OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const OrientationIncrement> increments,
                                     double offset_s, const Mat3& G, const Vec3& bias, double gyro_noise_density,

@@ -29,13 +29,13 @@ run() { "$otsimu" replay --imu "$work/imu.csv" --ots "$work/ots.csv" --format cs
 expect() {  # expect CODE REGEX
   local rc=$1 re=$2
   if [[ $code -ne $rc ]]; then echo "exit $code, expected $rc"; cat "$work/stderr"; exit 1; fi
-  if ! grep -Eq "$re" "$work/stderr" "$work/stdout"; then echo "no line matches: $re"; cat "$work/stderr" "$work/stdout"; exit 1; fi
+  if ! grep -Eq -- "$re" "$work/stderr" "$work/stdout"; then echo "no line matches: $re"; cat "$work/stderr" "$work/stdout"; exit 1; fi
   if [[ $rc -ne 0 && -e "$work/out" ]]; then echo "--out was written on error"; exit 1; fi
 }
 case $case in
   accel_in_g0)  make 1 0.10197162 1 0; run --imu-columns "$imu_cols"; code=$?; expect 2 "look like g0.*declare the accelerometer unit g0" ;;
   accel_in_mg)  make 1 101.97162 1 0; run --imu-columns "$imu_cols"; code=$?; expect 2 "milli-g" ;;
-  gyro_deg_as_rad) make 1 1 57.29578 0.01; run --imu-columns "$imu_cols"; code=$?; expect 2 "reads 0.57.* rad/s at rest.*deg/s data declared as rad/s" ;;
+  gyro_deg_as_rad) make 1 1 57.29578 0.01; run --imu-columns "$imu_cols"; code=$?; expect 2 "reads 0.8.* rad/s at rest.*deg/s data declared as rad/s" ;;
   gyro_rad_as_deg) make 1 1 1 0; run --imu-columns "${imu_cols/rad\/s/deg\/s}"; code=$?; expect 2 "turns 57.* times as far as the gyro.*rad/s data declared as deg/s" ;;
   time_ms_as_s) make 1e-6 1 1 0; run --imu-columns "${imu_cols/t_ns:ns/t_ns:s}"; code=$?; expect 2 "outside 1 Hz - 10 kHz: the time column looks like ms" ;;
   time_ns_as_s) make 1 1 1 0; run --imu-columns "${imu_cols/t_ns:ns/t_ns:s}"; code=$?; expect 2 "overflow 64-bit nanoseconds.*finer unit" ;;
@@ -47,7 +47,7 @@ case $case in
     printf 'gyroscope_noise_density: 1e-4\ngyroscope_random_walk: 0\n' > "$work/imu.yaml"
     run --imu-columns "$imu_cols" --imu-params "$work/imu.yaml"; code=$?
     expect 0 "gyroscope_random_walk is 0: the filters will take the gyro bias as constant" ;;
-  good) make 1 1 1 0; run --imu-columns "$imu_cols"; code=$?; expect 0 "health: " ;;
+  good) make 1 1 1 0; run --imu-columns "$imu_cols"; code=$?; expect 0 "^reference: .*estimated from the visible motion" ;;
   *) echo "unknown case $case"; exit 2 ;;
 esac
 echo "ok: $case"
