@@ -183,6 +183,7 @@ FilterConfig derive_filter_config(const Scenario& s, const FilterSpec& spec, con
   c.initial_gyro_bias_sigma_rad_s = spec.initial_gyro_bias_sigma_deg_s * kRadPerDeg;
   c.eskf.gate_probability = spec.gate_probability;
   c.eskf.robust_probability = spec.robust_probability.value_or(0.0);
+  c.eskf.adaptive_ots_noise = spec.adaptive_ots_noise;
   c.eskf.tilt.enabled = spec.tilt_correction;
   // Scale-factor states when the gyro has scale errors: a 1 % scale error turns the 10 deg sine's
   // 12.6 deg/s into 0.13 deg/s of apparent rate, which a bias-only filter learns as bias.

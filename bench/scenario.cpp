@@ -204,6 +204,7 @@ void read_filters(const Rec& root, Scenario& s) {
         f.gate_probability = r.get<double>("gate_probability", f.gate_probability, Range::between(0.5, 1.0 - 1e-12));
         if (fr.has("robust_probability"))
           f.robust_probability = r.get<double>("robust_probability", 0.0, Range::between(0.0, 1.0 - 1e-12));
+        f.adaptive_ots_noise = r.get<bool>("adaptive_ots_noise", f.adaptive_ots_noise);
         f.tilt_correction = r.get<bool>("tilt_correction", f.tilt_correction);
         if (fr.has("estimate_gyro_scale")) f.estimate_gyro_scale = r.get<bool>("estimate_gyro_scale", true);
         f.initial_gyro_bias_sigma_deg_s =

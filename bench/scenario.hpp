@@ -89,6 +89,8 @@ struct FilterSpec {
   // eskf robust OTS updates beyond this chi2(3) point (0: off). Unset: off in the bench; replay's
   // motion calibration sets 0.99 (real trackers have outlier frames).
   std::optional<double> robust_probability;
+  // eskf: the OTS noise adapted by covariance matching on the innovations (EskfOptions).
+  bool adaptive_ots_noise = false;
   // eskf: the accelerometer tilt correction during occlusion (Eq. 2). Off by default: the
   // gravity residual after calibration (Table 3: ~0.01 g0, i.e. ~0.5 deg, and correlated across
   // updates) exceeds what the per-update noise floor of the correction assumes, and the

@@ -33,6 +33,12 @@ struct EskfOptions {
   // chi2(3) point of this probability (and inside the gate) is de-weighted to that NIS (Huber-like
   // covariance inflation). 0: off, every accepted frame at full weight (the paper's rig).
   double robust_probability = 0.0;
+  // Adaptive OTS noise by covariance matching on the innovations: R = mean(r r^T - H P H^T) over
+  // about the last adaptive_window accepted frames (isotropic, >= adaptive_floor x the configured
+  // R). Off: R as configured (derived from the sensor model, or from the motion residuals).
+  bool adaptive_ots_noise = false;
+  int adaptive_window = 100;
+  double adaptive_floor = 0.25;
   // After this many consecutive gated OTS frames the filter trusts the OTS again: orientation
   // re-initialised from it and the bias covariance re-opened (counted as a numerical repair).
   int max_consecutive_gated = 20;

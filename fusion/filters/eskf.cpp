@@ -61,6 +61,8 @@ void EskfFilterT<N>::reset() {
   consecutive_gated_ = 0;
   have_position_ = false;
   p_OM_O_.setZero();
+  adaptive_R_.setZero();
+  adaptive_count_ = 0;
   diag_ = FilterDiagnostics{};
 }
 
@@ -356,7 +358,19 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   H.template block<3, 3>(0, 3) = pred.A * models::J_omega_bias(e.x.s);
   if constexpr (N == 9) H.template block<3, 3>(0, 6) = pred.A * models::J_omega_scale(gyro, e.x.b);
   const Vec3 r = so3::log(q_z * pred.q_OM.conjugate());
+  // Adaptive option (covariance matching, Mehra / Sage-Husa with forgetting): the OTS noise is the
+  // running mean of r r^T - H P H^T over the last ~adaptive_window accepted frames, isotropic,
+  // never below adaptive_floor times the configured R; the configured R until it has warmed up.
   Mat3 R = R_ots_;
+  Mat3 HPH = Mat3::Zero();
+  const bool adaptive = config_.eskf.adaptive_ots_noise;
+  if (adaptive) {
+    HPH = H * e.x.P * H.transpose();
+    if (adaptive_count_ >= config_.eskf.adaptive_window) {
+      const double floor = config_.eskf.adaptive_floor * R_ots_.trace() / 3.0;
+      R = Mat3::Identity() * std::max(adaptive_R_.trace() / 3.0, floor);
+    }
+  }
   // The OTS noise in motion (noise.hpp: R(omega) = R + (k |omega|)^2 I), and the gyro noise over tau.
   const double k_omega = config_.noise.ots_orientation_sigma_per_rad_s * omega.norm();
   R.diagonal().array() += (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * std::abs(tau) +
@@ -367,6 +381,11 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   diag_.last_nis = nis;
   diag_.last_nis_dof = 3;
   if (res == UpdateResult::kAccepted) {
+    if (adaptive) {
+      const double a = 1.0 / std::min(adaptive_count_ + 1, config_.eskf.adaptive_window);
+      adaptive_R_ = (1.0 - a) * adaptive_R_ + a * (r * r.transpose() - HPH);
+      ++adaptive_count_;
+    }
     diag_.last_update_accepted = true;
     ++diag_.ots_accepted;
     consecutive_gated_ = 0;

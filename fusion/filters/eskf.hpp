@@ -111,6 +111,8 @@ class EskfFilterT final : public Filter {
   TimeNs last_tilt_t_ = 0;
   int tilt_count_ = 0;    // tilt updates applied since the marker was last seen
   int consecutive_gated_ = 0;
+  Mat3 adaptive_R_ = Mat3::Zero();  // EskfOptions::adaptive_ots_noise: running R estimate
+  int adaptive_count_ = 0;
   bool have_position_ = false;
   Vec3 p_OM_O_ = Vec3::Zero();
   FilterDiagnostics diag_;

@@ -36,6 +36,8 @@ void FilterConfig::validate() const {
           "in (0, 1]");
   require(e.robust_probability >= 0.0 && e.robust_probability < 1.0, "eskf.robust_probability", e.robust_probability,
           "in [0, 1)");
+  require(e.adaptive_window >= 1, "eskf.adaptive_window", e.adaptive_window, ">= 1");
+  require(e.adaptive_floor > 0.0 && std::isfinite(e.adaptive_floor), "eskf.adaptive_floor", e.adaptive_floor, "finite and > 0");
   require(e.max_consecutive_gated >= 1, "eskf.max_consecutive_gated", e.max_consecutive_gated, ">= 1");
   require(e.history_capacity >= 2 && e.history_capacity <= 100000, "eskf.history_capacity", e.history_capacity,
           "in [2, 100000]");
