@@ -313,6 +313,7 @@ MotionCalibrationResult calibrate_from_motion(sensors::SampleStream& stream, Qua
   Mat3 U = Mat3::Identity();
   {
     r.map = calib::estimate_gyro_map(gyro, inc, offset, set.fit);
+    r.r_mi2_change_deg = so3::angle_between(q_MI2, r.map->q_MI2) * kDegPerRad;
     // Units first: how far the OTS turns against how far the gyro says, over the moving increments.
     double sy = 0, sg = 0;
     const TimeNs shift_ns = s_to_ns(offset);
@@ -335,7 +336,6 @@ MotionCalibrationResult calibrate_from_motion(sensors::SampleStream& stream, Qua
     } else {
       r.map_applied = true;
       r.map_note = "estimated and applied";
-      r.r_mi2_change_deg = so3::angle_between(q_MI2, r.map->q_MI2) * kDegPerRad;
       U = r.map->U;
       G = r.map->G;
       bias = r.map->bias;
@@ -455,7 +455,7 @@ std::string motion_calibration_text(const MotionCalibrationResult& r) {
   s << "  R_MI2 and gyro intrinsics: ";
   if (r.map) {
     const auto& g = *r.map;
-    s << "mounting " << fmt("%.3f", r.r_mi2_change_deg) << " deg from the given (+- "
+    s << "mounting " << fmt("%.3f", r.r_mi2_change_deg) << " deg from the given R_MI2 (+- "
       << fmt("%.3f", g.rotation_sigma_rad.maxCoeff() * kDegPerRad) << "), scale error " << fmt("%+.2f", g.scale_error().x() * 100)
       << "/" << fmt("%+.2f", g.scale_error().y() * 100) << "/" << fmt("%+.2f", g.scale_error().z() * 100) << " % (+- "
       << fmt("%.2f", g.scale_sigma.maxCoeff() * 100) << "), non-orthogonality up to "

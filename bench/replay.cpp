@@ -460,6 +460,7 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
     out.reference_points.push_back(ref_points);
   }
   v.scenario = desc;
+  for (const auto& [a, b] : set.occlude_s) v.occlusions_s.emplace_back(a - set.rest_s, b - set.rest_s);
   out.windows_s = set.occlude_s;
   out.calibration = cal;
   v.floor_deg_s = bias_floor_deg_s(desc, setup, desc.occlusion.accumulate_s);

@@ -7,6 +7,7 @@
 #pragma GCC diagnostic ignored "-Wfree-nonheap-object"
 #endif
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -224,11 +225,17 @@ void plot_tracking(const std::vector<TrackingVariantResult>& variants, const std
     const Scenario& s = v.scenario;
     if (v.mc.traces.empty() || v.mc.traces.front().t_s.empty()) continue;
     plot::Figure fig(1200, 700);
-    fig.title(s.name + " - " + s.label + ": orientation error (mean over " + std::to_string(v.mc.runs.size()) +
-              " runs) and the filter's 3 sigma");
+    const auto traced = std::count_if(v.mc.traces.begin(), v.mc.traces.end(), [](const RunTraces& r) { return !r.t_s.empty(); });
+    fig.title(s.name + " - " + s.label + ": orientation error (" +
+              (traced == 1 ? std::string("one run") : "mean over " + std::to_string(traced) + " runs") +
+              ") and the filter's 3 sigma");
     plot::Axes& ax = fig.axes();
-    const double t_occ0 = s.occlusion_start_s() - s.rest_s, t_occ1 = s.occlusion_end_s() - s.rest_s;
-    ax.vspan(t_occ0, t_occ1, "occluded");
+    if (v.occlusions_s.empty()) {
+      ax.vspan(s.occlusion_start_s() - s.rest_s, s.occlusion_end_s() - s.rest_s, "occluded");
+    } else {
+      for (std::size_t w = 0; w < v.occlusions_s.size(); ++w)
+        ax.vspan(v.occlusions_s[w].first, v.occlusions_s[w].second, w == 0 ? "occluded" : "");
+    }
     const std::vector<double>& t = v.mc.traces.front().t_s;
     for (std::size_t fi = 0; fi < s.filters.size(); ++fi) {
       std::vector<double> mean(t.size(), 0.0), sig(t.size(), 0.0), zero(t.size(), 0.0);

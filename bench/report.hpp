@@ -20,6 +20,9 @@ struct TrackingVariantResult {
   Mat3 ots_cov_theta_O = Mat3::Zero();
   Vec3 stage_axis_O = Vec3::UnitZ();
   MonteCarloResult mc;
+  // The occlusion windows to shade in the plots, in seconds from the tracking start, when they
+  // are not the scenario's one window (a replay withholds several in one run).
+  std::vector<std::pair<double, double>> occlusions_s;
 };
 
 // summary.json's entry for a variant: label, swept values, per filter divergence_rate_deg_s
