@@ -190,6 +190,12 @@ FilterConfig derive_filter_config(const Scenario& s, const FilterSpec& spec, con
   const double scale_sigma = imu.gyro.scale_factor_sigma.maxCoeff() + imu.gyro.scale_factor.cwiseAbs().maxCoeff();
   c.eskf.estimate_gyro_scale = spec.estimate_gyro_scale.value_or(scale_sigma > 0);
   if (c.eskf.estimate_gyro_scale) c.eskf.initial_gyro_scale_sigma = std::max(scale_sigma, 1e-4);
+  c.eskf.estimate_gyro_misalignment = spec.estimate_gyro_misalignment;
+  c.eskf.initial_gyro_misalignment_sigma_rad = spec.initial_gyro_misalignment_sigma_deg * kRadPerDeg;
+  if (c.eskf.estimate_gyro_misalignment && !c.eskf.estimate_gyro_scale) {  // they come together
+    c.eskf.estimate_gyro_scale = true;
+    c.eskf.initial_gyro_scale_sigma = std::max(scale_sigma, 1e-3);
+  }
   // The re-propagation history must cover the OTS latency with room for jitter.
   const double latency_s = s.ots.latency_ms * 1e-3 + 4.0 * s.ots.jitter_ms * 1e-3;
   c.eskf.history_capacity = std::max(64, static_cast<int>(std::ceil(latency_s * 2.0 * imu.rate_hz)) + 16);

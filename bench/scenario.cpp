@@ -207,6 +207,9 @@ void read_filters(const Rec& root, Scenario& s) {
         f.adaptive_ots_noise = r.get<bool>("adaptive_ots_noise", f.adaptive_ots_noise);
         f.tilt_correction = r.get<bool>("tilt_correction", f.tilt_correction);
         if (fr.has("estimate_gyro_scale")) f.estimate_gyro_scale = r.get<bool>("estimate_gyro_scale", true);
+        f.estimate_gyro_misalignment = r.get<bool>("estimate_gyro_misalignment", f.estimate_gyro_misalignment);
+        f.initial_gyro_misalignment_sigma_deg = r.get<double>(
+            "initial_gyro_misalignment_sigma_deg", f.initial_gyro_misalignment_sigma_deg, Range::between(1e-6, 10.0));
         f.initial_gyro_bias_sigma_deg_s =
             r.get<double>("initial_gyro_bias_sigma_deg_s", f.initial_gyro_bias_sigma_deg_s, Range::positive());
         const Rec t = r.child("tuning");

@@ -100,6 +100,9 @@ struct FilterSpec {
   // eskf: add gyro scale-factor states (their prior sigma is the IMU's scale_factor_sigma). The
   // default: on when the IMU model has scale errors, as a datasheet would say.
   std::optional<bool> estimate_gyro_scale;
+  // eskf: add IMU2 mounting-error states (and the scale states with them), prior sigma in deg.
+  bool estimate_gyro_misalignment = false;
+  double initial_gyro_misalignment_sigma_deg = 0.5;
   // Prior sigma of the start-up-rest gyro bias per axis: how far the bias may have drifted since
   // (temperature, shock). Not a tuning knob for the truth: a statement about the hardware.
   double initial_gyro_bias_sigma_deg_s = 0.1;

@@ -136,6 +136,9 @@ void add_replay(CommandSet& cmds) {
            "visible motion, and apply them")
       .choices({"on", "off"})
       .default_value("on");
+  c.option("gyro-map", "on|off", "with the motion calibration: estimate and apply R_MI2 and the gyro's scale / non-orthogonality")
+      .choices({"on", "off"})
+      .default_value("on");
   c.option("time-offset", "MS", "the IMU-OTS time offset instead of its estimate [ms] (IMU stamp = OTS stamp + offset)").number();
   c.option("ots-noise-floor-deg", "SIGMA", "the OTS noise estimated from motion is never below this [deg]")
       .number(0, 90, true)
@@ -301,6 +304,7 @@ int run_replay(const Args& args) {
   const bool motion = args.get("motion-calibration") == "on";
   set.motion_calibration = motion;
   if (args.has("time-offset")) set.motion.given_offset_s = args.get_double("time-offset") * 1e-3;
+  set.motion.gyro_map = args.get("gyro-map") == "on";
   set.motion.ots_noise_floor_rad = args.get_double("ots-noise-floor-deg") * kRadPerDeg;
   if (args.has("ots-noise-deg") || cal.ots_orientation_sigma_deg) {
     const double sigma = (args.has("ots-noise-deg") ? args.get_double("ots-noise-deg") : *cal.ots_orientation_sigma_deg) * kRadPerDeg;

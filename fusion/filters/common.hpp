@@ -140,7 +140,7 @@ void propagate_error_covariance(const Eigen::Matrix<double, N, N>& P, const Eige
   out.template topRightCorner<3, R>() = Ptr_new;
   out.template bottomLeftCorner<R, 3>() = Ptr_new.transpose();
   out.template block<3, 3>(3, 3).diagonal().array() += q_bias;
-  if constexpr (N == 9) out.template block<3, 3>(6, 6).diagonal().array() += q_scale;
+  if constexpr (N >= 9) out.template block<3, 3>(6, 6).diagonal().array() += q_scale;  // (N == 12: the mounting is constant)
 }
 
 }  // namespace otsimu::detail

@@ -28,6 +28,9 @@ struct TiltOptions {
 struct EskfOptions {
   bool estimate_gyro_scale = false;         // adds three gyro scale-factor error states
   double initial_gyro_scale_sigma = 0.01;   // [-] (1 %), when estimate_gyro_scale
+  // Adds three IMU2 mounting-error states m (rates turn by R_MI2 Exp(m)); implies the scale states.
+  bool estimate_gyro_misalignment = false;
+  double initial_gyro_misalignment_sigma_rad = 0.5 * kRadPerDeg;
   double gate_probability = 0.9999;         // chi-square gate of OTS updates; 1 disables the gate
   // Robust OTS updates (real trackers have outlier frames): an innovation whose NIS lies beyond the
   // chi2(3) point of this probability (and inside the gate) is de-weighted to that NIS (Huber-like

@@ -81,13 +81,18 @@ void EskfFilterT<N>::initialise(State& x, const Quat& q_OM) const {
   x.q_OM = q_OM.normalized();
   x.b = calib_.gyro_bias_I2;
   x.s.setZero();
+  x.m.setZero();
   x.P.setZero();
   x.P.template topLeftCorner<3, 3>() = R_ots_;
   const double sb = config_.initial_gyro_bias_sigma_rad_s;
   x.P.template block<3, 3>(3, 3) = Mat3::Identity() * (sb * sb);
-  if constexpr (N == 9) {
+  if constexpr (N >= 9) {
     const double ss = config_.eskf.initial_gyro_scale_sigma;
     x.P.template block<3, 3>(6, 6) = Mat3::Identity() * (ss * ss);
+  }
+  if constexpr (N == 12) {
+    const double sm = config_.eskf.initial_gyro_misalignment_sigma_rad;
+    x.P.template block<3, 3>(9, 9) = Mat3::Identity() * (sm * sm);
   }
   x.initialised = true;
 }
@@ -100,12 +105,15 @@ void EskfFilterT<N>::initialise(State& x, const Quat& q_OM) const {
 template <int N>
 void EskfFilterT<N>::propagate(const State& from, const Vec3& gyro_I2, double dt_s, State& to) const {
   const Vec3 omega = models::corrected_rate_I2(gyro_I2, from.b, from.s);
-  const models::RotationStep step = models::rotate_by_body_rate(from.q_OM, R_MI2_, omega, dt_s);
+  const Mat3 R_MI = mounting(from);
+  const models::RotationStep step = models::rotate_by_body_rate(from.q_OM, R_MI, omega, dt_s);
   Eigen::Matrix<double, 3, N - 3> B;
-  // A J_omega_bias = -A diag(1 - s), A J_omega_scale = -A diag(gyro - b): column scalings.
-  if constexpr (N == 9) {
+  // A J_omega_bias = -A diag(1 - s), A J_omega_scale = -A diag(gyro - b): column scalings; the
+  // misalignment m (R_MI2 Exp(m)) turns the rate by dm x omega: A J_omega_mis = -A hat(omega).
+  if constexpr (N >= 9) {
     B.template leftCols<3>() = -step.A * (Vec3::Ones() - from.s).asDiagonal();
-    B.template rightCols<3>() = -step.A * (gyro_I2 - from.b).asDiagonal();
+    B.template middleCols<3>(3) = -step.A * (gyro_I2 - from.b).asDiagonal();
+    if constexpr (N == 12) B.template rightCols<3>() = -step.A * so3::hat(omega);
   } else {
     B = -step.A;
   }
@@ -114,6 +122,7 @@ void EskfFilterT<N>::propagate(const State& from, const Vec3& gyro_I2, double dt
   to.q_OM = step.q_OM;
   to.b = from.b;
   to.s = from.s;
+  to.m = from.m;
   to.initialised = from.initialised;
 }
 
@@ -150,7 +159,8 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   const Vec3 dtheta = dx.template head<3>();
   x.q_OM = (so3::exp_quat(dtheta) * x.q_OM).normalized();
   x.b += dx.template segment<3>(3);
-  if constexpr (N == 9) x.s += dx.template segment<3>(6);
+  if constexpr (N >= 9) x.s += dx.template segment<3>(6);
+  if constexpr (N == 12) x.m += dx.template segment<3>(9);
 
   const Mat3 G = Mat3::Identity() + 0.5 * so3::hat(dtheta);
   const Eigen::Matrix<double, 3, N> top = G * x.P.template topRows<3>();
@@ -352,11 +362,12 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   }
 
   const Vec3 omega = models::corrected_rate_I2(gyro, e.x.b, e.x.s);
-  const models::RotationStep pred = models::rotate_by_body_rate(e.x.q_OM, R_MI2_, omega, tau);
+  const models::RotationStep pred = models::rotate_by_body_rate(e.x.q_OM, mounting(e.x), omega, tau);
   Eigen::Matrix<double, 3, N> H;
   H.template leftCols<3>().setIdentity();
   H.template block<3, 3>(0, 3) = pred.A * models::J_omega_bias(e.x.s);
-  if constexpr (N == 9) H.template block<3, 3>(0, 6) = pred.A * models::J_omega_scale(gyro, e.x.b);
+  if constexpr (N >= 9) H.template block<3, 3>(0, 6) = pred.A * models::J_omega_scale(gyro, e.x.b);
+  if constexpr (N == 12) H.template block<3, 3>(0, 9) = -pred.A * so3::hat(omega);
   const Vec3 r = so3::log(q_z * pred.q_OM.conjugate());
   // Adaptive option (covariance matching, Mehra / Sage-Husa with forgetting): the OTS noise is the
   // running mean of r r^T - H P H^T over the last ~adaptive_window accepted frames, isotropic,
@@ -421,7 +432,7 @@ template <int N>
 void EskfFilterT<N>::check_health(int i) {
   State& x = at(i).x;
   if (!x.initialised) return;
-  if (detail::all_finite(x.q_OM.coeffs()) && detail::all_finite(x.b) && detail::all_finite(x.s) &&
+  if (detail::all_finite(x.q_OM.coeffs()) && detail::all_finite(x.b) && detail::all_finite(x.s) && detail::all_finite(x.m) &&
       detail::all_finite(x.P) && (x.P.diagonal().array() > 0.0).all())
     return;
   // Non-finite or indefinite: nothing downstream can use this state. Forget the history so the
@@ -455,6 +466,12 @@ typename EskfFilterT<N>::MatN EskfFilterT<N>::covariance() const {
 }
 
 template <int N>
+Vec3 EskfFilterT<N>::gyro_misalignment() const {
+  if (count_ == 0) return Vec3::Zero();
+  return at(count_ - 1).x.m;
+}
+
+template <int N>
 Vec3 EskfFilterT<N>::gyro_scale() const {
   if (count_ == 0) return Vec3::Zero();
   return at(count_ - 1).x.s;
@@ -462,5 +479,6 @@ Vec3 EskfFilterT<N>::gyro_scale() const {
 
 template class EskfFilterT<6>;
 template class EskfFilterT<9>;
+template class EskfFilterT<12>;
 
 }  // namespace otsimu

@@ -1,6 +1,6 @@
 #pragma once
 // Error-state (multiplicative) Kalman filter on q_OM with IMU2 gyro-bias states (and optionally
-// gyro scale-factor states).
+// gyro scale-factor states, and with them IMU2 mounting-error states).
 //
 //   nominal state   q_OM, b (I2 gyro bias) [, s (I2 gyro scale-factor error)]
 //   error state     dx = (dtheta_O, db [, ds]),  R_OM_true = Exp(dtheta_O) R_OM
@@ -22,12 +22,14 @@
 #include "fusion/filter.hpp"
 #include "fusion/filters/common.hpp"
 #include "fusion/filters/config.hpp"
+#include "fusion/so3.hpp"
 
 namespace otsimu {
 
 template <int N>
 class EskfFilterT final : public Filter {
-  static_assert(N == 6 || N == 9, "error state: (dtheta, dbias) or (dtheta, dbias, dscale)");
+  static_assert(N == 6 || N == 9 || N == 12,
+                "error state: (dtheta, dbias), (dtheta, dbias, dscale) or (dtheta, dbias, dscale, dmisalignment)");
 
  public:
   static constexpr int kDim = N;
@@ -47,6 +49,9 @@ class EskfFilterT final : public Filter {
   // initialisation.
   MatN covariance() const;
   Vec3 gyro_scale() const;
+  // The estimated IMU2 mounting error m (the filter turns rates by R_MI2 Exp(m)) [rad]; zero
+  // unless N == 12.
+  Vec3 gyro_misalignment() const;
   double gate_threshold() const { return gate_; }
   // Back to the just-constructed state (keeps the buffers: no allocation).
   void reset();
@@ -56,6 +61,7 @@ class EskfFilterT final : public Filter {
     Quat q_OM = Quat::Identity();
     Vec3 b = Vec3::Zero();
     Vec3 s = Vec3::Zero();
+    Vec3 m = Vec3::Zero();  // mounting error: rates turn by R_MI2 Exp(m) (N == 12)
     MatN P = MatN::Zero();
     bool initialised = false;
   };
@@ -77,6 +83,10 @@ class EskfFilterT final : public Filter {
   const Entry& at(int i) const { return ring_[static_cast<std::size_t>((head_ + i) % capacity_)]; }
   Entry& push();
   void propagate(const State& from, const Vec3& gyro_I2, double dt_s, State& to) const;
+  Mat3 mounting(const State& x) const {
+    if constexpr (N == 12) return R_MI2_ * so3::exp(x.m);
+    return R_MI2_;
+  }
   UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, const Vec3& r, const Mat3& R, double gate,
                              double& nis, double robust_nis = 0.0);
   bool apply_tilt(Entry& e);
@@ -120,8 +130,10 @@ class EskfFilterT final : public Filter {
 
 using EskfFilter = EskfFilterT<6>;
 using EskfScaleFilter = EskfFilterT<9>;
+using EskfIntrinsicsFilter = EskfFilterT<12>;  // scale and misalignment states
 
 extern template class EskfFilterT<6>;
 extern template class EskfFilterT<9>;
+extern template class EskfFilterT<12>;
 
 }  // namespace otsimu

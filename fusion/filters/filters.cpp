@@ -36,6 +36,8 @@ void FilterConfig::validate() const {
           "in (0, 1]");
   require(e.robust_probability >= 0.0 && e.robust_probability < 1.0, "eskf.robust_probability", e.robust_probability,
           "in [0, 1)");
+  require(std::isfinite(e.initial_gyro_misalignment_sigma_rad) && e.initial_gyro_misalignment_sigma_rad > 0.0,
+          "eskf.initial_gyro_misalignment_sigma_rad", e.initial_gyro_misalignment_sigma_rad, "finite and > 0");
   require(e.adaptive_window >= 1, "eskf.adaptive_window", e.adaptive_window, ">= 1");
   require(e.adaptive_floor > 0.0 && std::isfinite(e.adaptive_floor), "eskf.adaptive_floor", e.adaptive_floor, "finite and > 0");
   require(e.max_consecutive_gated >= 1, "eskf.max_consecutive_gated", e.max_consecutive_gated, ">= 1");
@@ -70,6 +72,7 @@ std::unique_ptr<Filter> make_filter(std::string_view name, const FilterConfig& c
                                     const FusionCalibration& calibration) {
   if (name == "paper") return std::make_unique<PaperFilter>(config, calibration);
   if (name == "eskf") {
+    if (config.eskf.estimate_gyro_misalignment) return std::make_unique<EskfIntrinsicsFilter>(config, calibration);
     if (config.eskf.estimate_gyro_scale) return std::make_unique<EskfScaleFilter>(config, calibration);
     return std::make_unique<EskfFilter>(config, calibration);
   }

@@ -107,3 +107,28 @@ TEST_CASE("eskf OTS noise growing with speed makes fast frames count less", "[fi
   CHECK(mean_nis(b, o) < 0.8 * mean_nis(a, o));
   CHECK(b.estimate().cov_theta_O.trace() > a.estimate().cov_theta_O.trace());
 }
+
+TEST_CASE("eskf mounting-error states learn a misalignment the calibration missed", "[filters][eskf]") {
+  // The filter is told R_MI2 off by 0.5 deg about an axis across the turn (the turn's own axis is
+  // unobservable: a rotation about the rate leaves the rate alone). With the states it learns it.
+  SyntheticOptions o;
+  o.duration_s = 40.0;
+  o.amplitude_deg = 30.0;
+  o.period_s = 3.0;
+  const Vec3 axis_M = o.q_MI2 * rate_axis_I2(o);
+  const Vec3 across = axis_M.unitOrthogonal();
+  FusionCalibration told = calibration_for(o);
+  told.q_MI2 = (so3::exp_quat(across * 0.5 * kRadPerDeg) * o.q_MI2).normalized();
+  FilterConfig c = matching_config(o);
+  c.eskf.estimate_gyro_scale = true;
+  c.eskf.initial_gyro_scale_sigma = 1e-3;
+  c.eskf.estimate_gyro_misalignment = true;
+  EskfIntrinsicsFilter f(c, told);
+  generate(o, [&](const Event& e) { feed(f, e); });
+  // The filter turns rates by R_told Exp(m): the truth is R_told Exp(m) = R_true, so
+  // m = R_told^T R_true's rotation vector, seen across the axis.
+  const Vec3 m_true = so3::log(told.q_MI2.conjugate() * o.q_MI2);
+  const Vec3 across_I2 = o.q_MI2.conjugate() * across;
+  CHECK(std::abs((f.gyro_misalignment() - m_true).dot(across_I2)) * kDegPerRad < 0.1);
+  CHECK(f.diagnostics().numerical_repairs == 0);
+}
