@@ -109,12 +109,20 @@ TEST_CASE("No heap allocation per predict/update step", "[filters][allocation]")
   FilterConfig cfg = matching_config(o);
   FilterConfig cfg_scale = cfg;
   cfg_scale.eskf.estimate_gyro_scale = true;
+  // A real rig's options: mounting states, robust and adaptive OTS updates, rate-dependent noise.
+  FilterConfig cfg_rig = cfg_scale;
+  cfg_rig.eskf.estimate_gyro_misalignment = true;
+  cfg_rig.eskf.robust_probability = 0.99;
+  cfg_rig.eskf.adaptive_ots_noise = true;
+  cfg_rig.noise.gyroscope_noise_per_rad_s = 1e-3;
+  cfg_rig.noise.ots_orientation_sigma_per_rad_s = 1e-3;
   struct Case {
     const char* name;
     const FilterConfig* cfg;
     const std::vector<Event>* events;
   };
-  for (const Case& c : {Case{"eskf", &cfg, &events}, Case{"eskf", &cfg_scale, &events}, Case{"eskf", &cfg, &early_events},
+  for (const Case& c : {Case{"eskf", &cfg, &events}, Case{"eskf", &cfg_scale, &events}, Case{"eskf", &cfg_rig, &events},
+                        Case{"eskf", &cfg, &early_events},
                         Case{"paper", &cfg, &events}, Case{"gyro", &cfg, &events}}) {
     const std::unique_ptr<Filter> f = make_filter(c.name, *c.cfg, calibration_for(o));
     const std::size_t warmup = 1000;
@@ -130,7 +138,8 @@ TEST_CASE("No heap allocation per predict/update step", "[filters][allocation]")
       sink += f->estimate().q_OM.w();
     }
     g_counting = false;
-    INFO(c.name << (c.cfg == &cfg_scale ? " (scale)" : "") << (c.events == &early_events ? " (early OTS)" : ""));
+    INFO(c.name << (c.cfg == &cfg_scale ? " (scale)" : "") << (c.cfg == &cfg_rig ? " (real rig)" : "")
+                << (c.events == &early_events ? " (early OTS)" : ""));
     CHECK(g_allocations.load() == 0);
     CHECK(f->diagnostics().ots_accepted > 400);
     CHECK(std::isfinite(sink));
