@@ -96,9 +96,14 @@ void add_replay(CommandSet& cmds) {
   Command& c = cmds.add("replay", "Run the filters on a recording, with occlusion injected by time windows");
   c.description(
       "Reads an IMU file and an OTS file (as `otsimu simulate` writes them, a generic CSV described by\n"
-      "--imu-columns / --ots-columns, or 4x4 pose lines), withholds the OTS frames inside each --occlude\n"
-      "window from the filters and scores them over it: against --truth when given, else against the\n"
-      "withheld frames themselves (slerp between neighbouring frames). Bad rows (NaN, non-unit rotation,\n"
+      "--imu-columns / --ots-columns, or 4x4 pose lines), or one HDF5 file (--hdf5, BROAD's layout by\n"
+      "default), withholds the OTS frames inside each --occlude or --windows window from the filters and\n"
+      "scores them over it: against --truth when given, else against the withheld frames themselves\n"
+      "(slerp between neighbouring frames; with --ots-rate, against the full-rate frames the filters were\n"
+      "not given). Before the filters run, the IMU-OTS time offset, R_MI2, the gyro's scale and\n"
+      "non-orthogonality and the OTS and gyro noise in motion are estimated from the visible frames and\n"
+      "applied (--motion-calibration off: the recording as it is); a health block per filter follows the\n"
+      "table. Bad rows (NaN, non-unit rotation,\n"
       "time going backwards, duplicate stamps, wrong field count) are skipped and counted; a file where\n"
       "they exceed --max-bad-fraction is rejected naming its first bad lines.\n"
       "Writes summary.json, runs.csv and plots/*.png into --out (all or nothing), as `otsimu bench`.\n"
@@ -154,6 +159,8 @@ void add_replay(CommandSet& cmds) {
   c.option("out", "DIR", "output folder").required().short_name('o');
   c.flag("no-plots", "skip the PNG figures");
   c.epilog("examples:\n"
+           "  otsimu replay --hdf5 ../shared/data/broad/09_undisturbed_fast_rotation_with_breaks_B.hdf5 \\\n"
+           "      --ots-rate 20 --rest auto --windows 5:5:10 --filter eskf,paper,gyro --out out/broad09\n"
            "  otsimu simulate scenarios/paper/table4.yaml --out rec\n"
            "  otsimu replay --imu rec/imu.csv --ots rec/ots.csv --truth rec/truth.csv --rest 5 \\\n"
            "      --sensors scenarios/paper/table4.yaml --filter paper,eskf,gyro --occlude 15:25 --out out/replay\n"
