@@ -407,9 +407,11 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   if (++consecutive_gated_ >= config_.eskf.max_consecutive_gated) {
     // The OTS has disagreed for too long: the filter, not the tracker, is wrong. Restart the
     // orientation from the OTS and re-open the bias.
-    const Vec3 b = e.x.b;
-    initialise(e.x, q_z * so3::exp_quat(R_MI2_ * omega * tau).conjugate());
+    const Vec3 b = e.x.b, sc = e.x.s, m = e.x.m;  // the calibration states are kept too
+    initialise(e.x, q_z * so3::exp_quat(mounting(e.x) * omega * tau).conjugate());
     e.x.b = b;
+    e.x.s = sc;
+    e.x.m = m;
     ++diag_.numerical_repairs;
     consecutive_gated_ = 0;
     repropagate_from(j);
