@@ -73,9 +73,13 @@ void check_time_rate(TimeNs spacing_ns, const std::string& source, const std::st
     if (n == declared_unit) declared = f;
   const double in_file = static_cast<double>(spacing_ns) / declared;
   std::string fits;
-  for (const auto& [n, f] : units) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [n, f] : units) {  // of those that fit, the one nearest 100 Hz
     const double r = 1e9 / (in_file * f);
-    if (r >= 1.0 && r <= 1e4) fits = n + " (" + fmt("%.4g", r) + " Hz)";
+    if (r >= 1.0 && r <= 1e4 && std::abs(std::log10(r / 100.0)) < best) {
+      best = std::abs(std::log10(r / 100.0));
+      fits = n + " (" + fmt("%.4g", r) + " Hz)";
+    }
   }
   throw std::invalid_argument(source + ": the median time step is " + fmt("%.4g", in_file) + " " + declared_unit +
                               ", a rate of " + fmt("%.4g", rate) + " Hz, outside 1 Hz - 10 kHz: " +
@@ -138,13 +142,31 @@ RestDetection detect_startup_rest(const sensors::SampleStream& stream, double bl
       first_moving = b;
       break;
     }
+  if (g > 0.05 || a > 0.2)
+    throw std::invalid_argument("--rest auto: the start of the recording is not still (gyro std " + fmt("%.3g", g) +
+                                " rad/s, accelerometer std " + fmt("%.3g", a) +
+                                " m/s^2 at the quietest; a still MEMS IMU stays below 0.05 and 0.2): give --rest SECONDS");
+  if (first_moving == blocks.size())
+    throw std::invalid_argument("--rest auto: the IMU never moves after its start: nothing to track; give --rest SECONDS");
   RestDetection r;
   r.gyro_noise_rad_s = g;
   r.accel_noise_m_s2 = a;
   // One block of margin before the first moving one.
   const std::size_t last_still = first_moving >= 2 ? first_moving - 2 : 0;
   r.end_ns = blocks[last_still].end;
-  if (first_moving < 2 || ns_to_s(r.end_ns - t0) < min_s)
+  // A steady turn keeps the IMU's variance low: the rest also ends where the marker, as the OTS
+  // sees it, has turned by 0.5 deg from its first frame (one block of margin).
+  const OtsSample* first = nullptr;
+  for (const OtsSample& o : stream.ots) {
+    if (!o.visible || o.t_ns < t0) continue;
+    if (o.t_ns > r.end_ns) break;
+    if (!first) first = &o;
+    else if (so3::angle_between(first->q_OM, o.q_OM) > 0.5 * kRadPerDeg) {
+      r.end_ns = std::max(t0, o.t_ns - block);
+      break;
+    }
+  }
+  if (ns_to_s(r.end_ns - t0) < min_s)
     throw std::invalid_argument("--rest auto: no still period of at least " + fmt("%.3g", min_s) +
                                 " s at the start of the recording (the IMU moves from " +
                                 fmt("%.3g", ns_to_s(blocks[std::min(first_moving, blocks.size() - 1)].end - t0)) +
@@ -344,20 +366,24 @@ MotionCalibrationResult calibrate_from_motion(sensors::SampleStream& stream, Qua
   }
 
   // 3. The OTS noise from the motion residuals (with what will be applied).
-  if (set.ots_noise) {
-    r.ots_noise = calib::estimate_ots_noise(gyro, inc, offset, G, bias, set.gyro_noise_density, set.fit);
-    if (r.ots_noise->increments >= 30) {
-      r.ots_sigma_rad = std::max(r.ots_noise->sigma0_rad, set.ots_noise_floor_rad);
-      r.ots_sigma_per_rad_s = r.ots_noise->speed_dependent ? r.ots_noise->slope_s : 0.0;
-      r.gyro_density = r.ots_noise->gyro_noise_density;
-      r.gyro_per_rad_s = r.ots_noise->gyro_noise_per_rad_s;
-      r.ots_noise_note = r.ots_noise->sigma0_rad < set.ots_noise_floor_rad ? "from motion, raised to the floor" : "from motion";
-      if (r.ots_noise->speed_dependent) r.ots_noise_note += ", growing with angular speed (modelled)";
-    } else {
-      r.ots_noise_note = "too few increments";
-    }
+  // The gyro's error in motion always; the OTS's noise for the filters unless it was given.
+  r.ots_noise = calib::estimate_ots_noise(gyro, inc, offset, G, bias, set.gyro_noise_density, set.fit);
+  const calib::OtsNoiseEstimate& n = *r.ots_noise;
+  const bool usable = n.increments >= 30 && std::isfinite(n.sigma0_rad) && std::isfinite(n.slope_s) &&
+                      std::isfinite(n.gyro_noise_density) && std::isfinite(n.gyro_noise_per_rad_s);
+  if (usable) {
+    r.gyro_density = n.gyro_noise_density;
+    r.gyro_per_rad_s = n.gyro_noise_per_rad_s;
+  }
+  if (!set.ots_noise) {
+    r.ots_noise_note = "given, not estimated";
+  } else if (usable) {
+    r.ots_sigma_rad = std::max(n.sigma0_rad, set.ots_noise_floor_rad);
+    r.ots_sigma_per_rad_s = n.speed_dependent ? n.slope_s : 0.0;
+    r.ots_noise_note = n.sigma0_rad < set.ots_noise_floor_rad ? "from motion, raised to the floor" : "from motion";
+    if (n.speed_dependent) r.ots_noise_note += ", growing with angular speed (modelled)";
   } else {
-    r.ots_noise_note = "off";
+    r.ots_noise_note = "not estimated: too few usable increments";
   }
 
   // Apply: shift the IMU clock onto the OTS clock, correct IMU2's rates, take the mounting.
@@ -478,12 +504,15 @@ std::string motion_calibration_text(const MotionCalibrationResult& r) {
   return s.str();
 }
 
-std::size_t inject_faults(sensors::SampleStream& stream, const FaultInjection& f) {
+void inject_gyro_faults(sensors::SampleStream& stream, const FaultInjection& f) {
   for (ImuSample& x : stream.imu) {
     if (x.imu != ImuId::I2 || x.t_ns < f.at_ns) continue;
     if (f.bias_step_rad_s) x.gyro_rad_s += *f.bias_step_rad_s;
     if (f.bias_ramp_rad_s2) x.gyro_rad_s += *f.bias_ramp_rad_s2 * ns_to_s(x.t_ns - f.at_ns);
   }
+}
+
+std::size_t inject_dropouts(sensors::SampleStream& stream, const FaultInjection& f) {
   std::size_t hidden = 0;
   if (f.dropout_probability > 0) {
     std::mt19937_64 rng(f.seed);
@@ -497,6 +526,11 @@ std::size_t inject_faults(sensors::SampleStream& stream, const FaultInjection& f
     }
   }
   return hidden;
+}
+
+std::size_t inject_faults(sensors::SampleStream& stream, const FaultInjection& f) {
+  inject_gyro_faults(stream, f);
+  return inject_dropouts(stream, f);
 }
 
 Json fault_json(const FaultInjection& f, TimeNs t0, std::size_t hidden) {

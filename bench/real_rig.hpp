@@ -121,8 +121,12 @@ struct FaultInjection {
   std::uint64_t seed = 1;
   bool any() const { return bias_step_rad_s || bias_ramp_rad_s2 || dropout_probability > 0; }
 };
-// Returns how many OTS frames were hidden.
+// Both kinds; returns how many OTS frames were hidden. Replay hides the frames before the
+// calibration from motion (which then sees only what the faulty tracker delivers) and adds the
+// gyro faults after it (the rig's calibration is a property of the rig, measured before the fault).
 std::size_t inject_faults(sensors::SampleStream& stream, const FaultInjection& f);
+std::size_t inject_dropouts(sensors::SampleStream& stream, const FaultInjection& f);
+void inject_gyro_faults(sensors::SampleStream& stream, const FaultInjection& f);
 Json fault_json(const FaultInjection& f, TimeNs t0_ns, std::size_t frames_hidden);
 
 // --- health -------------------------------------------------------------------------------------

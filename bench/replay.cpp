@@ -343,6 +343,7 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
 
   FusionCalibration cal = set.calibration;
   out.ots_cov_theta_O = set.ots_cov_theta_O;
+  if (set.faults.any()) out.faults_hidden = inject_dropouts(stream, set.faults);
   if (set.motion_calibration) {
     MotionCalibrationSettings ms = set.motion;
     ms.gyro_noise_density = set.sensors.imu2.gyroscope_noise_density;
@@ -352,7 +353,7 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
       out.ots_sigma_per_rad_s = out.motion->ots_sigma_per_rad_s;
     }
   }
-  if (set.faults.any()) out.faults_hidden = inject_faults(stream, set.faults);
+  if (set.faults.any()) inject_gyro_faults(stream, set.faults);
 
   // The start-up rest: the IMU2 gyro bias, as the bench measures it.
   std::vector<Vec3> rest_rates;

@@ -351,6 +351,10 @@ PreparedRun prepare_run(const Scenario& s, const VariantSetup& setup, std::uint6
   }
   FusionCalibration& cal = pr.filter_calibration;
   cal = pr.calibration.fusion;
+  // A mounting error the calibration left (CalibrationSpec::mounting_error_deg): the filters'
+  // R_MI2 is off by it.
+  if (s.calibration.mounting_error_deg.squaredNorm() > 0)
+    cal.q_MI2 = (so3::exp_quat(-s.calibration.mounting_error_deg * kRadPerDeg) * cal.q_MI2).normalized();
 
   // Gyro bias at the start-up rest: the mean IMU2 rate over the rest (section 2.2.2's starting
   // point and the `gyro` baseline's only bias).

@@ -146,6 +146,7 @@ void read_imu(const Rec& r, sensors::ImuParams& p) {
   p.accelerometer_random_walk =
       r.get<double>("accelerometer_random_walk", p.accelerometer_random_walk, Range::at_least(0));
   p.average_over_interval = r.get<bool>("average_over_interval", p.average_over_interval);
+  p.clock_offset_s = r.get<double>("clock_offset_ms", p.clock_offset_s * 1e3, Range::between(-1000, 1000)) * 1e-3;
   read_triad(r.child("gyro"), p.gyro, true);
   read_triad(r.child("accel"), p.accel, false);
 }
@@ -382,6 +383,8 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
     cal.poses = c.get<int>("poses", 60, Range::between(1, 10000));
     cal.settle_s = c.get<double>("settle_s", 1.0, Range::at_least(0.1));
     cal.record_s = c.get<double>("record_s", 2.0, Range::at_least(0.1));
+    cal.mounting_error_deg = c.get<Vec3>("mounting_error_deg", Vec3::Zero());
+    if (!(cal.mounting_error_deg.norm() <= 45.0)) c.fail_at("mounting_error_deg", "must be a rotation of at most 45 deg");
   }
   if (s.experiment == Experiment::kTracking) read_filters(r, s);
   read_top_level_tuning(r, s);

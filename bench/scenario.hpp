@@ -80,6 +80,9 @@ struct CalibrationSpec {
   int poses = 60;
   double settle_s = 1.0;
   double record_s = 2.0;
+  // A marker-IMU mounting error the calibration left (a fixed rotation vector, marker frame): the
+  // filters are given R_MI2 = Exp(-error) R_MI2_calibrated. Zero on the paper's rig.
+  Vec3 mounting_error_deg = Vec3::Zero();
 };
 
 struct FilterSpec {

@@ -310,6 +310,10 @@ int run_replay(const Args& args) {
   std::string ots_noise_source;
   const bool motion = args.get("motion-calibration") == "on";
   set.motion_calibration = motion;
+  if (!motion)
+    for (const char* key : {"time-offset", "gyro-map", "ots-noise-floor-deg"})
+      if (args.has(key))
+        throw UsageError(std::string("otsimu replay: --") + key + " is part of the motion calibration, which --motion-calibration off turns off");
   if (args.has("time-offset")) set.motion.given_offset_s = args.get_double("time-offset") * 1e-3;
   set.motion.gyro_map = args.get("gyro-map") == "on";
   set.motion.ots_noise_floor_rad = args.get_double("ots-noise-floor-deg") * kRadPerDeg;
@@ -345,6 +349,10 @@ int run_replay(const Args& args) {
     std::cerr << "otsimu replay: warning: no --sensors or --imu-params: the filters assume the project's default IMU "
                  "(EBIMU-class) noise\n";
   set.faults = fault_injection(args, rest_end, rec.t0_ns);
+  if (set.faults.at_ns < rest_end)
+    throw UsageError("otsimu replay: --inject-from " + fmt(args.get_double("inject-from"), 3) +
+                     " s lies inside the start-up rest (it ends at " + fmt(set.rest_s, 3) +
+                     " s): the fault would enter the bias measured there");
 
   bench::ReplayResult result;
   try {
@@ -352,8 +360,14 @@ int run_replay(const Args& args) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("otsimu replay: ") + e.what());
   }
-  if (result.motion && !result.motion->ots_noise_note.empty() && result.motion->ots_sigma_rad > 0)
-    ots_noise_source += " (" + result.motion->ots_noise_note + ")";
+  if (result.motion && set.motion.ots_noise) {
+    if (result.motion->ots_sigma_rad > 0) {
+      ots_noise_source += " (" + result.motion->ots_noise_note + ")";
+    } else {
+      ots_noise_source = "default 0.12 deg (the motion estimate: " + result.motion->ots_noise_note + ")";
+      std::cerr << "otsimu replay: warning: OTS noise: " << ots_noise_source << "\n";
+    }
+  }
 
   if (interrupted()) throw Interrupted{};  // Ctrl-C during the work: nothing written
   OutputDir out(args.get("out"));

@@ -57,7 +57,7 @@ int run_simulate(const Args& args) {
   sensors::write_imu_csv(out.file("imu.csv"), sr.stream.imu);
   sensors::write_ots_csv(out.file("ots.csv"), sr.stream.ots, sr.stream.ots_reason);
   sensors::write_truth_csv(out.file("truth.csv"), setup.tracking.samples);
-  write_text_file(out.file("calibration.yaml"), replay_calibration_yaml(s, run, pr.calibration.fusion));
+  write_text_file(out.file("calibration.yaml"), replay_calibration_yaml(s, run, pr.filter_calibration));
   if (interrupted()) throw Interrupted{};
   out.commit();
   std::size_t visible = 0;

@@ -364,10 +364,15 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
     if (top >= 1) {
       const auto a = static_cast<std::size_t>(top - 1), b = static_cast<std::size_t>(top);
       sp.gyro_q = std::max(0.0, (sp.m[b] - sp.m[a]) / (static_cast<double>(kLags[b] - kLags[a]) * sp.dt));
+      // The OTS's share: what one interval holds beyond the long-lag gyro growth, or what the two
+      // shortest lags extrapolate to at zero length (m1 = 2 s^2 + q dt, m2 = 2 s^2 + 2 q dt),
+      // whichever is larger. A gyro error growing faster than a random walk (an unmodelled scale
+      // error) makes both too small, the first by more; the larger is the safer figure.
+      sp.ots = std::max({0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0, (2.0 * sp.m[0] - sp.m[1]) / 2.0});
     } else {  // one lag: all but the gyro's white noise is the OTS's
       sp.gyro_q = gyro_noise_density * gyro_noise_density;
+      sp.ots = std::max(0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0);
     }
-    sp.ots = std::max(0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0);
     return sp;
   };
   // At rest (below min_moving_rate) the OTS is often far better than in motion, and a line

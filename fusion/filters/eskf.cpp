@@ -207,7 +207,9 @@ bool EskfFilterT<N>::apply_tilt(Entry& e) {
   const double kr = rate / o.rate_scale_rad_s, kn = dev / o.norm_scale_g0;
   var *= (1.0 + kr * kr) * (1.0 + kn * kn);
 
-  const models::TiltPrediction tp = models::tilt_model(e.x.q_OM, R_MI2_, R_OI1_, a1, a2);
+  // (with mounting states, the accelerometer turns with the gyro: R_MI2 Exp(m); its H block for m
+  // is left out, the tilt update then informs the orientation only)
+  const models::TiltPrediction tp = models::tilt_model(e.x.q_OM, mounting(e.x), R_OI1_, a1, a2);
   Eigen::Matrix<double, 3, N> H = Eigen::Matrix<double, 3, N>::Zero();
   H.template leftCols<3>() = tp.H_theta;
   const Vec3 r = tp.z_O - tp.h_O;
@@ -375,24 +377,29 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   Mat3 R = R_ots_;
   Mat3 HPH = Mat3::Zero();
   const bool adaptive = config_.eskf.adaptive_ots_noise;
+  // The OTS noise in motion (noise.hpp: R(omega) = R + (k |omega|)^2 I), and the gyro noise over tau.
+  const double k_omega = config_.noise.ots_orientation_sigma_per_rad_s * omega.norm();
+  const double extra = (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * std::abs(tau) +
+                       k_omega * k_omega * config_.noise.tuning.ots_orientation_scale;
   if (adaptive) {
+    // The running estimate is of the base R: the innovation's other terms are taken out of it.
     HPH = H * e.x.P * H.transpose();
+    HPH.diagonal().array() += extra;
     if (adaptive_count_ >= config_.eskf.adaptive_window) {
       const double floor = config_.eskf.adaptive_floor * R_ots_.trace() / 3.0;
       R = Mat3::Identity() * std::max(adaptive_R_.trace() / 3.0, floor);
     }
   }
-  // The OTS noise in motion (noise.hpp: R(omega) = R + (k |omega|)^2 I), and the gyro noise over tau.
-  const double k_omega = config_.noise.ots_orientation_sigma_per_rad_s * omega.norm();
-  R.diagonal().array() += (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * std::abs(tau) +
-                          k_omega * k_omega * config_.noise.tuning.ots_orientation_scale;
+  R.diagonal().array() += extra;
 
   double nis = 0.0;
   const UpdateResult res = kalman_update(e.x, H, r, R, gate_, nis, robust_nis_);
   diag_.last_nis = nis;
   diag_.last_nis_dof = 3;
   if (res == UpdateResult::kAccepted) {
-    if (adaptive) {
+    // Frames the robust update de-weighted (NIS beyond its point) would pull the estimate up by
+    // their outliers: only the others feed it.
+    if (adaptive && !(robust_nis_ > 0.0 && nis > robust_nis_)) {
       const double a = 1.0 / std::min(adaptive_count_ + 1, config_.eskf.adaptive_window);
       adaptive_R_ = (1.0 - a) * adaptive_R_ + a * (r * r.transpose() - HPH);
       ++adaptive_count_;

@@ -87,6 +87,11 @@ struct ImuParams {
   // Average the truth over each sampling interval (true) or take the truth at the stamp (false).
   bool average_over_interval = true;
 
+  // A real rig's clock offset against the OTS (and the truth): every stamp is late by this much,
+  // i.e. the sample of the true instant t is stamped t + clock_offset_s. The filters are not
+  // told. 0 on the paper's rig.
+  double clock_offset_s = 0.0;
+
   static TriadErrors default_gyro();
   static TriadErrors default_accel();
   // Every error term off (ideal sensor) at the given rate; tests switch terms on one by one.

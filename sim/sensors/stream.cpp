@@ -52,8 +52,12 @@ SensorRun simulate_sensors_session(const TruthTrajectory& truth, const SensorSui
     ots_rng = ots_rng.child(session);
   }
   OtsModel ots(params.ots, ots_rng);
-  const std::vector<ImuSample> s1 = imu1.simulate(truth, &run.imu1_bias);
-  const std::vector<ImuSample> s2 = imu2.simulate(truth, &run.imu2_bias);
+  std::vector<ImuSample> s1 = imu1.simulate(truth, &run.imu1_bias);
+  std::vector<ImuSample> s2 = imu2.simulate(truth, &run.imu2_bias);
+  // Each IMU's clock offset against the OTS (ImuParams::clock_offset_s): its stamps run late.
+  for (auto [samples, p] : {std::pair{&s1, &params.imu1}, std::pair{&s2, &params.imu2}})
+    if (p->clock_offset_s != 0.0)
+      for (ImuSample& x : *samples) x.t_ns += s_to_ns(p->clock_offset_s);
   run.stream.imu = merge_imu(s1, s2);
   run.stream.ots = ots.simulate(truth, &run.stream.ots_reason);
   run.imu1_turn_on = imu1.turn_on();

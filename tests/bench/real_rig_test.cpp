@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "bench/real_rig.hpp"
+#include "fusion/so3.hpp"
 
 using namespace otsimu;
 using namespace otsimu::bench;
@@ -39,6 +40,22 @@ TEST_CASE("the start-up rest is found where the IMU starts to move", "[replay]")
   CHECK(ns_to_s(r.end_ns) > 7.0);
   CHECK(ns_to_s(r.end_ns) < 8.0);
   CHECK_THROWS_WITH(detect_startup_rest(imu_stream(20, 0.3)), Catch::Contains("give --rest SECONDS"));
+  CHECK_THROWS_WITH(detect_startup_rest(imu_stream(20, 100)), Catch::Contains("never moves"));
+}
+
+TEST_CASE("a steady turn that keeps the IMU quiet is not taken for the rest: the OTS sees it turn", "[replay]") {
+  // Still for 6 s as far as the IMU's variance can tell, but the OTS sees the marker turn at
+  // 0.05 rad/s from 3 s on (a steady rate leaves a gyro's variance alone).
+  sensors::SampleStream s = imu_stream(20, 8);
+  for (int i = 0; i < 400; ++i) {
+    OtsSample o = frame(i * 0.05);
+    const double t = i * 0.05;
+    o.q_OM = so3::exp_quat(Vec3(0, 0, t > 3 ? 0.05 * (t - 3) : 0.0));
+    s.ots.push_back(o);
+  }
+  const RestDetection r = detect_startup_rest(s);
+  CHECK(ns_to_s(r.end_ns) < 3.0 + 0.5 * kRadPerDeg / 0.05);
+  CHECK(ns_to_s(r.end_ns) > 2.0);
 }
 
 TEST_CASE("thinning keeps one frame per tracker period and gives the others to the reference", "[replay]") {

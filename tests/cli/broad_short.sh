@@ -24,9 +24,10 @@ grep -q '"motion_calibration"' "$work/out/summary.json" || { echo "FAIL: no moti
 grep -q "^health: \|^warning: " "$work/out.txt" || { echo "FAIL: no health block"; exit 1; }
 run --inject-bias-step 0.3 --out "$work/step" >"$work/step.txt" 2>"$work/step.err" || { echo "replay with a fault failed"; cat "$work/step.err"; exit 1; }
 mean() { awk -F, -v f="$2" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "end_error_deg") k = i; next }
-  $4 == f { s += $k; n++ } END { printf "%.6g", s / n }' "$1"; }
+  $4 == f { s += $k; n++ } END { if (!k || !n) exit 1; printf "%.6g", s / n }' "$1" || echo "no-such-column"; }
 e=$(mean "$work/step/runs.csv" eskf) g=$(mean "$work/step/runs.csv" gyro)
 echo "with a 0.3 deg/s bias step: end error eskf $e deg, gyro $g deg"
+for x in "$e" "$g"; do [[ $x =~ ^-?[0-9.]+(e[-+]?[0-9]+)?$ ]] || { echo "FAIL: '$x' is not a figure"; exit 1; }; done
 awk -v e="$e" -v g="$g" 'BEGIN { exit !(e <= 0.5 * g) }' || { echo "FAIL: eskf not <= 0.5 x gyro-only"; exit 1; }
 grep -q '"gyro_bias_step_deg_s"' "$work/step/summary.json" || { echo "FAIL: the fault is not in summary.json"; exit 1; }
 echo ok

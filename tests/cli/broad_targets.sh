@@ -18,7 +18,7 @@ fail=0
 offsets=()
 # mean of column COL over the rows of FILTER in runs.csv
 mean() { awk -F, -v f="$2" -v c="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == c) k = i; next }
-  $4 == f { s += $k; n++ } END { printf "%.6g", s / n }' "$1"; }
+  $4 == f { s += $k; n++ } END { if (!k || !n) exit 1; printf "%.6g", s / n }' "$1" || echo "no-such-column"; }
 for t in "${trials[@]}"; do
   for mode in recorded step; do
     out=$work/$t-$mode
@@ -30,6 +30,10 @@ for t in "${trials[@]}"; do
     e=$(mean "$out/runs.csv" eskf end_error_deg) g=$(mean "$out/runs.csv" gyro end_error_deg)
     v=$(mean "$out/runs.csv" eskf rms_visible_deg) raw=$(mean "$out/runs.csv" eskf rms_visible_raw_ots_deg)
     echo "$t $mode: end error eskf $e deg, gyro $g deg; visible RMS eskf $v deg, raw OTS $raw deg"
+    for x in "$e" "$g" "$v" "$raw"; do
+      [[ $x =~ ^-?[0-9.]+(e[-+]?[0-9]+)?$ ]] || { echo "  FAIL: '$x' is not a figure (runs.csv changed?)"; fail=1; continue 2; }
+    done
+    grep -Eq "^(health: no warnings|warning: [a-z]+:)$" "$out.txt" || { echo "  FAIL: no health block"; fail=1; }
     if [[ $mode == recorded ]]; then
       awk -v e="$e" -v g="$g" 'BEGIN { exit !(e <= g) }' || { echo "  FAIL: eskf end error above gyro-only's"; fail=1; }
       awk -v v="$v" -v r="$raw" 'BEGIN { exit !(v <= r) }' || { echo "  FAIL: eskf visible RMS above the raw OTS's"; fail=1; }
@@ -37,7 +41,9 @@ for t in "${trials[@]}"; do
       if sed -n '/^warning: eskf:/,/^warning: [a-z]*:$/p' "$out.txt" | grep -Eq "mean NEES|re-initialisations"; then
         echo "  FAIL: eskf health:"; sed -n '/^warning: eskf:/,/^warning: [a-z]*:$/p' "$out.txt"; fail=1
       fi
-      offsets+=("$(sed -nE 's/^  time offset: ([-+0-9.]+) .*/\1/p' "$out.txt")")
+      o=$(sed -nE 's/^  time offset: ([-+0-9.]+) .*/\1/p' "$out.txt")
+      [[ $o =~ ^[-+]?[0-9.]+$ ]] || { echo "  FAIL: no time offset in the output"; fail=1; }
+      offsets+=("$o")
     else
       awk -v e="$e" -v g="$g" 'BEGIN { exit !(e <= 0.5 * g) }' || { echo "  FAIL: with a bias step eskf is not <= 0.5 x gyro-only"; fail=1; }
     fi

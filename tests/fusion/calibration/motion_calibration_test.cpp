@@ -82,8 +82,9 @@ Streams make(const Rig& rig, std::uint64_t seed) {
 TEST_CASE("motion calibration recovers a known time offset, mounting and gyro intrinsics", "[calibration]") {
   Rig rig;
   rig.q_MI2 = so3::exp_quat(Vec3(0.3, -0.2, 0.4) * kRadPerDeg);  // 0.54 deg
-  rig.K << 1.004, 0.002, -0.001,  //
-      0.002, 0.997, 0.003,        //
+  // Not symmetric: K^-1's rotation part (0.1 deg about z) belongs to the mounting R, not to U.
+  rig.K << 1.004, 0.004, -0.001,  //
+      0.0005, 0.997, 0.003,       //
       -0.001, 0.003, 1.006;
   const Streams s = make(rig, 7);
   const calib::GyroIntegral gyro(s.imu_t, s.imu_w);
@@ -98,12 +99,13 @@ TEST_CASE("motion calibration recovers a known time offset, mounting and gyro in
 
   const calib::GyroMapEstimate map = calib::estimate_gyro_map(gyro, inc, off.offset_s);
   REQUIRE(map.observable);
-  CHECK(so3::angle_between(map.q_MI2, rig.q_MI2) * kDegPerRad < 0.1);
   // U = K^-1 up to what a rotation absorbs: U K is a rotation near identity, so compare the
   // symmetric part of K^-1 with U.
-  const Mat3 Kinv = rig.K.inverse();
-  const Mat3 sym = 0.5 * (Kinv + Kinv.transpose());
-  CHECK((map.U - sym).cwiseAbs().maxCoeff() < 1.5e-3);
+  // omega_M = R_MI2 K^-1 (w - b): its polar factors are the estimate's, R_MI2 R_K and U_K.
+  Mat3 R_K, U_K;
+  calib::polar_decomposition(rig.K.inverse(), R_K, U_K);
+  CHECK((map.U - U_K).cwiseAbs().maxCoeff() < 1.5e-3);
+  CHECK(so3::angle_between(map.q_MI2, Quat(rig.q_MI2.toRotationMatrix() * R_K)) * kDegPerRad < 0.1);
   CHECK((map.bias - rig.bias).norm() < 2e-3);
   CHECK(map.rotation_sigma_rad.maxCoeff() * kDegPerRad < 0.05);
 }
@@ -138,6 +140,22 @@ TEST_CASE("motion calibration measures the OTS noise in motion and its growth wi
   CHECK(n.slope_s == Approx(rig.ots_per_rad_s).epsilon(0.2));
   REQUIRE(n.bins.size() == 8);
   CHECK(n.bins.back().sigma_rad > n.bins.front().sigma_rad);
+}
+
+TEST_CASE("motion calibration separates a noisy gyro's share of the residual from the OTS's", "[calibration]") {
+  // A gyro 20x noisier than the rest of these rigs (as BROAD's in motion): the residual's growth
+  // with the interval is the gyro's, what is left at zero length the OTS's.
+  Rig rig;
+  rig.gyro_density = 2e-3;  // [rad/s/sqrt(Hz)]
+  rig.ots_sigma = 0.03 * kRadPerDeg;
+  rig.duration_s = 200;
+  const Streams s = make(rig, 9);
+  const calib::GyroIntegral gyro(s.imu_t, s.imu_w);
+  const auto inc = calib::orientation_increments(s.ots, s_to_ns(0.075));
+  const calib::GyroMapEstimate map = calib::estimate_gyro_map(gyro, inc, rig.offset_s);
+  const calib::OtsNoiseEstimate n = calib::estimate_ots_noise(gyro, inc, rig.offset_s, map.G, map.bias, 0.0);
+  CHECK(n.gyro_noise_density == Approx(rig.gyro_density).epsilon(0.2));
+  CHECK(n.sigma0_rad == Approx(rig.ots_sigma).epsilon(0.2));
 }
 
 TEST_CASE("motion calibration says a still or translating marker does not observe the gyro map", "[calibration]") {
