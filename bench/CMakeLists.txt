@@ -7,7 +7,8 @@ if(TARGET otsimu::render)
   target_link_libraries(otsimu_bench PUBLIC otsimu::render)
   target_compile_definitions(otsimu_bench PUBLIC OTSIMU_HAVE_RENDER=1)
 endif()
-target_compile_definitions(otsimu_bench PUBLIC OTSIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(otsimu_bench PUBLIC OTSIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  OTSIMU_VERSION_STRING="${PROJECT_VERSION}")
 otsimu_target_defaults(otsimu_bench)
 # HDF5 recordings (hdf5_recording.cpp, the C API; found in the top CMakeLists.txt). Private: the
 # header exposes no HDF5 types.

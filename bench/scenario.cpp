@@ -1,5 +1,6 @@
 #include "bench/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -470,7 +471,76 @@ std::optional<double> Scenario::paper_value() const {
   return paper->values[variant_index];
 }
 
-std::vector<Scenario> load_scenario(const std::filesystem::path& file) {
+GridArg parse_grid_arg(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 >= text.size())
+    throw std::invalid_argument("--grid expects KEY=V1,V2,... (e.g. occlusion.accumulate_s=5,10,20), got '" + text + "'");
+  GridArg g;
+  g.key = text.substr(0, eq);
+  std::size_t start = eq + 1;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    const std::string v = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (v.empty()) throw std::invalid_argument("--grid " + g.key + ": empty value in '" + text + "'");
+    g.values.push_back(v);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return g;
+}
+
+namespace {
+
+struct GridAxis {
+  std::string key;
+  SourceLocation key_location;
+  std::vector<ConfigNode> values;
+};
+
+// The file's `grid:` axes, then the command line's (replacing a file axis of the same key).
+std::vector<GridAxis> grid_axes(const ConfigNode* grid_node, const std::vector<GridArg>& args) {
+  std::vector<GridAxis> axes;
+  if (grid_node) {
+    if (!grid_node->is_map() || grid_node->members().empty())
+      throw ConfigError(grid_node->location().file, grid_node->location().line, grid_node->location().column, "grid",
+                        "expected a mapping of dotted keys to sequences of values, got " + grid_node->describe());
+    for (const auto& m : grid_node->members()) {
+      if (!m.value.is_sequence() || m.value.items().empty())
+        throw ConfigError(m.value.location().file, m.value.location().line, m.value.location().column, "grid." + m.key,
+                          "expected a non-empty sequence of values, got " + m.value.describe());
+      axes.push_back({m.key, m.key_location, m.value.items()});
+    }
+  }
+  for (const GridArg& a : args) {
+    GridAxis axis;
+    axis.key = a.key;
+    axis.key_location = {"--grid " + a.key, 1, 1};
+    for (const std::string& v : a.values) {
+      ConfigNode n = parse_yaml_string(v, "--grid " + a.key + "=" + v);
+      if (!n.is_scalar())
+        throw ConfigError("--grid " + a.key, 1, 1, a.key, "expected plain values, got " + n.describe());
+      axis.values.push_back(std::move(n));
+    }
+    auto same = std::find_if(axes.begin(), axes.end(), [&](const GridAxis& x) { return x.key == a.key; });
+    if (same != axes.end()) {
+      *same = std::move(axis);
+    } else {
+      axes.push_back(std::move(axis));
+    }
+  }
+  for (std::size_t i = 0; i < axes.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (axes[i].key == axes[j].key)
+        throw ConfigError(axes[i].key_location.file, axes[i].key_location.line, axes[i].key_location.column, axes[i].key,
+                          "given twice in the grid");
+  return axes;
+}
+
+std::string value_text(const ConfigNode& n) { return n.is_scalar() ? n.scalar() : n.describe(); }
+
+}  // namespace
+
+std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std::vector<GridArg>& grid) {
   const ConfigNode tree = load_yaml_file(file);
   if (!tree.is_map())
     throw ConfigError(file.string(), tree.location().line, tree.location().column, "",
@@ -479,7 +549,8 @@ std::vector<Scenario> load_scenario(const std::filesystem::path& file) {
   // over the base (the variant's keys win), exactly as an include is merged.
   std::vector<ConfigNode> variant_nodes;
   const ConfigNode::Member* vm = tree.find("variants");
-  const ConfigNode base = tree.without("variants");
+  const std::vector<GridAxis> axes = grid_axes(tree.find("grid") ? &tree.find("grid")->value : nullptr, grid);
+  const ConfigNode base = tree.without("variants").without("grid");
   if (vm) {
     if (!vm->value.is_sequence() || vm->value.items().empty())
       throw ConfigError(vm->value.location().file, vm->value.location().line, vm->value.location().column,
@@ -487,6 +558,48 @@ std::vector<Scenario> load_scenario(const std::filesystem::path& file) {
     variant_nodes = vm->value.items();
   }
   std::vector<Scenario> out;
+  if (!axes.empty()) {
+    // Every file variant (or the file itself) crossed with every grid point.
+    std::vector<std::pair<std::string, ConfigNode>> bases;  // (label, overlay)
+    if (variant_nodes.empty()) bases.emplace_back("", ConfigNode());
+    for (std::size_t i = 0; i < variant_nodes.size(); ++i) {
+      const ConfigNode& v = variant_nodes[i];
+      const ConfigNode::Member* label = v.is_map() ? v.find("label") : nullptr;
+      if (!label || !label->value.is_scalar())
+        throw ConfigError(v.location().file, v.location().line, v.location().column, "variants[" + std::to_string(i) + "]",
+                          "every variant needs a `label:` string");
+      bases.emplace_back(label->value.scalar(), v.without("label"));
+    }
+    std::size_t points = 1;
+    for (const GridAxis& a : axes) points *= a.values.size();
+    for (const auto& [base_label, base_overlay] : bases) {
+      for (std::size_t p = 0; p < points; ++p) {
+        std::size_t rest = p;
+        std::vector<std::size_t> pick(axes.size());
+        for (std::size_t k = axes.size(); k-- > 0;) {
+          pick[k] = rest % axes[k].values.size();
+          rest /= axes[k].values.size();
+        }
+        ConfigNode point;  // the grid's keys in axis order; they win over the variant's
+        std::string label = base_label;
+        for (std::size_t k = 0; k < axes.size(); ++k) {
+          const ConfigNode& value = axes[k].values[pick[k]];
+          ConfigNode nested = nest_config(axes[k].key, value, axes[k].key_location);
+          point = k == 0 ? std::move(nested) : merge_config(std::move(point), std::move(nested));
+          label += (label.empty() ? "" : " ") + axes[k].key + "=" + value_text(value);
+        }
+        const ConfigNode overlay = merge_config(point, base_overlay);
+        Scenario s = read_scenario(merge_config(overlay, base), file);
+        s.variant_index = out.size();
+        s.variant_count = bases.size() * points;
+        s.label = label;
+        s.swept = leaf_values(overlay);
+        s.paper.reset();
+        out.push_back(std::move(s));
+      }
+    }
+    return out;
+  }
   if (variant_nodes.empty()) {
     Scenario s = read_scenario(base, file);
     s.label = s.name;

@@ -174,8 +174,22 @@ KalibrImu load_kalibr_imu(const std::filesystem::path& file);
 // Copies the densities it has (and the rate, when given) into an IMU model; the other terms stay.
 void apply_kalibr_imu(const KalibrImu& kalibr, sensors::ImuParams& params);
 
+// One axis of a parameter grid, from the command line (`--grid KEY=V1,V2,...`): a dotted scenario
+// key and its values as YAML scalars.
+struct GridArg {
+  std::string key;
+  std::vector<std::string> values;
+};
+// Parses "KEY=V1,V2,..."; std::invalid_argument naming what is wrong.
+GridArg parse_grid_arg(const std::string& text);
+
 // Loads every variant of a scenario file. Throws ConfigError (file:line:column: key: message) on
 // any error: unknown keys, wrong types, out-of-range values, inconsistent settings.
-std::vector<Scenario> load_scenario(const std::filesystem::path& file);
+// A `grid:` mapping in the file ({dotted.key: [values...]}) and the `grid` arguments (which
+// replace a file axis of the same key) expand each variant (or the file itself) into the
+// cartesian product of their values, first axis slowest; each point is validated like any
+// scenario, labelled "key=value ..." (after the variant's label) and records the values in
+// `swept`. Grid points carry no paper figure.
+std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std::vector<GridArg>& grid = {});
 
 }  // namespace otsimu::bench

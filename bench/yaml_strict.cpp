@@ -397,10 +397,37 @@ class ConfigNodeBuilder {
     }
     return top;
   }
+
+  static ConfigNode wrap(const std::string& key, ConfigNode value, const SourceLocation& key_location) {
+    ConfigNode m;
+    m.kind_ = ConfigNode::Kind::kMap;
+    m.location_ = key_location;
+    m.members_.push_back(ConfigNode::Member{key, key_location, std::move(value)});
+    return m;
+  }
 };
 
 ConfigNode merge_config(ConfigNode top, ConfigNode bottom) {
   return ConfigNodeBuilder::merge(std::move(top), std::move(bottom));
+}
+
+ConfigNode nest_config(std::string_view dotted_key, ConfigNode leaf, const SourceLocation& key_location) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = dotted_key.find('.', start);
+    parts.emplace_back(dotted_key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  ConfigNode n = std::move(leaf);
+  for (auto it = parts.rbegin(); it != parts.rend(); ++it) {
+    if (it->empty())
+      throw ConfigError(key_location.file, key_location.line, key_location.column, std::string(dotted_key),
+                        "expected a dotted key such as occlusion.accumulate_s");
+    n = ConfigNodeBuilder::wrap(*it, std::move(n), key_location);
+  }
+  return n;
 }
 
 ConfigNode ConfigNode::without(std::string_view key) const {

@@ -137,6 +137,11 @@ ConfigNode parse_yaml_string(std::string_view text, const std::string& source_na
 // on both sides merge recursively, keys only in `bottom` follow (scenario variants use this).
 ConfigNode merge_config(ConfigNode top, ConfigNode bottom);
 
+// `leaf` under the mappings a dotted key names: nest_config("occlusion.accumulate_s", 5) is
+// {occlusion: {accumulate_s: 5}}, the new keys located at `key_location` (grid sweeps use this).
+// An empty component is a ConfigError there.
+ConfigNode nest_config(std::string_view dotted_key, ConfigNode leaf, const SourceLocation& key_location);
+
 // Allowed interval for numbers (and for each element of Vec3 and number lists).
 struct Range {
   double min = -std::numeric_limits<double>::infinity();

@@ -132,6 +132,25 @@ if(TARGET otsimu)
   set_tests_properties(cli.replay_bad_window cli.replay_bad_filter cli.replay_missing_file cli.replay_rejected
     cli.replay_rejected_lines cli.replay_bad_calibration cli.replay_equals_bench cli.pivot cli.allan_too_short
     PROPERTIES LABELS unit)
+  # Sweeps, shards and merge (tests/cli/shard_merge.sh; GNU parallel from tools/setup.sh), and a
+  # grid's values validated like any scenario key.
+  add_test(NAME cli.shard_merge COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/shard_merge.sh $<TARGET_FILE:otsimu> ${data}
+    ${CMAKE_CURRENT_BINARY_DIR}/cli_shard_merge)
+  set_tests_properties(cli.shard_merge PROPERTIES LABELS sweep TIMEOUT 120)
+  add_test(NAME cli.grid_bad_value COMMAND ${expect} 2 "--grid occlusion.accumulate_s=abc:1:1: occlusion.accumulate_s: " ${out}
+    -- $<TARGET_FILE:otsimu> sweep ${data}/sweep_small.yaml --grid occlusion.accumulate_s=3,abc --out ${out})
+  add_test(NAME cli.grid_unknown_key COMMAND ${expect} 2 "occlusion.acumulate_s: .*did you mean 'accumulate_s'" ${out}
+    -- $<TARGET_FILE:otsimu> sweep ${data}/sweep_small.yaml --grid occlusion.acumulate_s=3 --out ${out})
+  add_test(NAME cli.shard_bad COMMAND ${expect} 2 "--shard expects I/N" ${out}
+    -- $<TARGET_FILE:otsimu> bench ${data}/sweep_small.yaml --shard 4/4 --out ${out})
+  set_tests_properties(cli.grid_bad_value cli.grid_unknown_key cli.shard_bad PROPERTIES LABELS unit)
+  # A real single-node Slurm (slurmctld, slurmd, munge on loopback, state under the build folder):
+  # the job array of tools/slurm/sweep.sbatch with its dependent merge against one process.
+  # Labels slurm and slow: not in the default run; .ci/run runs `-L slurm`.
+  add_test(NAME cli.slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_sweep.sh $<TARGET_FILE:otsimu> ${data}
+    ${CMAKE_CURRENT_BINARY_DIR}/cli_slurm ${PROJECT_SOURCE_DIR}/../shared/slurm/slurm-local.sh)
+  set_tests_properties(cli.slurm_sweep PROPERTIES LABELS "slurm;slow" TIMEOUT 180 RUN_SERIAL TRUE)
+
   # otsimu render (label render: needs OSMesa, and ffmpeg for the MP4).
   set(table4 ${PROJECT_SOURCE_DIR}/scenarios/paper/table4.yaml)
   add_test(NAME cli.render_clip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_clip.sh $<TARGET_FILE:otsimu> ${table4}

@@ -14,6 +14,8 @@ packages=(
   libpng-dev                        # PNG plots and frames
   libhdf5-dev                       # HDF5 recordings (BROAD dataset), read with the C API
   ffmpeg                            # MP4 clips and ffprobe in the render tests
+  parallel                          # GNU parallel: sharded sweeps on one machine (tests/cli/shard_merge.sh)
+  slurmctld slurmd slurm-client munge  # a real single-node Slurm for the `slurm` test label
 )
 
 missing=()

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "bench/cli/cli_common.hpp"
+#include "bench/cli/sweep_job.hpp"
 #include "bench/json.hpp"
 #include "bench/output_dir.hpp"
 #include "bench/report.hpp"
@@ -85,11 +86,15 @@ void add_bench(CommandSet& cmds) {
          "also plots/consistency_<scenario>_<i>_<filter>.png: the NEES and NIS time series, mean over runs, "
          "with their 95 % chi-square bands (written even with --no-plots)");
   c.flag("quiet", "no progress on stderr");
+  c.option("shard", "I/N",
+           "compute only shard I of N (0 <= I < N) of the (variant, run) pairs of tracking scenarios into "
+           "DIR/part.otsimu; `otsimu merge` combines the parts into this command's outputs");
   c.epilog("examples:\n  otsimu bench scenarios/paper --out out/paper\n"
            "  otsimu bench scenarios/paper/table4.yaml --runs 500 --out out/t4 --check bench/baselines/paper.json");
 }
 
 int run_bench(const Args& args) {
+  if (args.has("shard")) return run_bench_shard(args);
   const auto files = expand_scenarios(args.get_all("SCENARIO"));
   const bool quiet = args.flag("quiet");
   const int threads = static_cast<int>(args.get_int("threads"));

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "bench/cli/cli_common.hpp"
+#include "bench/cli/sweep_job.hpp"
 #include "bench/json.hpp"
 #include "bench/output_dir.hpp"
 #include "bench/recording_io.hpp"
@@ -20,6 +21,8 @@ int main(int argc, char** argv) {
   cli::add_simulate(cmds);
   cli::add_calibrate(cmds);
   cli::add_bench(cmds);
+  cli::add_sweep(cmds);
+  cli::add_merge(cmds);
   cli::add_tune(cmds);
   cli::add_render(cmds);
   cli::add_replay(cmds);
@@ -35,6 +38,8 @@ int main(int argc, char** argv) {
     if (inv.command == "simulate") return cli::run_simulate(inv.args);
     if (inv.command == "calibrate") return cli::run_calibrate(inv.args);
     if (inv.command == "bench") return cli::run_bench(inv.args);
+    if (inv.command == "sweep") return cli::run_sweep(inv.args);
+    if (inv.command == "merge") return cli::run_merge(inv.args);
     if (inv.command == "tune") return cli::run_tune(inv.args);
     if (inv.command == "render") return cli::run_render(inv.args);
     if (inv.command == "replay") return cli::run_replay(inv.args);
