@@ -2,11 +2,13 @@
 // covers every (variant, run) pair exactly once, contiguously, and balances the estimated cost.
 #include <catch2/catch.hpp>
 
+#include <fstream>
 #include <numeric>
 
 #include "bench/scenario.hpp"
 #include "bench/shard.hpp"
 #include "bench/yaml_strict.hpp"
+#include "tests/support/temp_dir.hpp"
 
 using namespace otsimu;
 using namespace otsimu::bench;
@@ -76,4 +78,26 @@ TEST_CASE("shard specs are I/N with 0 <= I < N", "[sweep]") {
   CHECK(parse_shard("0/1").count == 1);
   CHECK(parse_shard("3/4").index == 3);
   for (const char* bad : {"4/4", "-1/4", "1/0", "1", "a/b", "1/4x", "/4"}) CHECK_THROWS_AS(parse_shard(bad), std::invalid_argument);
+}
+
+TEST_CASE("a grid key in the file expands like --grid, and --grid replaces its axis", "[sweep]") {
+  otsimu::testing::TempDir dir("grid");
+  const auto file = dir.path / "g.yaml";
+  {
+    std::ofstream f(file);
+    f << "include: " << kSmall.string() << "\nvariants:\n  - label: only\ngrid:\n  occlusion.accumulate_s: [3, 4, 5]\n"
+      << "  ots.rate_hz: [10, 20]\n";
+  }
+  const auto v = load_scenario(file);
+  REQUIRE(v.size() == 6);
+  CHECK(v[5].label == "only occlusion.accumulate_s=5 ots.rate_hz=20");
+  CHECK(v[5].ots.rate_hz == 20.0);
+  const auto w = load_scenario(file, {parse_grid_arg("ots.rate_hz=40")});
+  REQUIRE(w.size() == 3);
+  CHECK(w[0].ots.rate_hz == 40.0);
+  {
+    std::ofstream f(file);
+    f << "include: " << kSmall.string() << "\ngrid:\n  occlusion.accumulate_s: [3, -4]\n";
+  }
+  CHECK_THROWS_WITH(load_scenario(file), Catch::Contains("g.yaml:3:") && Catch::Contains("occlusion.accumulate_s"));
 }
