@@ -1,5 +1,6 @@
 #include "bench/yaml_strict.hpp"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 #include <charconv>
 #include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -18,6 +20,24 @@ namespace otsimu {
 namespace fs = std::filesystem;
 
 namespace {
+
+// Key paths in messages: non-printable bytes as \xNN, cut after 120 bytes.
+std::string printable(std::string_view s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size() && i < 120; ++i) {
+    const auto u = static_cast<unsigned char>(s[i]);
+    if (u < 0x20 || u >= 0x7f) {
+      static const char* const kHex = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += s[i];
+    }
+  }
+  if (s.size() > 120) out += "...";
+  return out;
+}
 
 std::string format_what(const std::string& file, int line, int column, const std::string& key_path,
                         const std::string& message) {
@@ -31,7 +51,7 @@ std::string format_what(const std::string& file, int line, int column, const std
     }
   }
   out += ": ";
-  if (!key_path.empty()) out += key_path + ": ";
+  if (!key_path.empty()) out += printable(key_path) + ": ";
   out += message;
   return out;
 }
@@ -48,9 +68,15 @@ std::string short_number(double v) {
   return std::string(buf, res.ptr);
 }
 
+// Quoted for a message: at most 80 bytes of the text (a long value is cut with "..."), bytes that
+// are not printable ASCII as \xNN, so a message is valid UTF-8 and stays one short line.
 std::string quote(std::string_view s) {
+  constexpr std::size_t kShown = 80;
+  const bool cut = s.size() > kShown;
+  if (cut) s = s.substr(0, kShown);
   std::string out = "\"";
   for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
     if (c == '"' || c == '\\') {
       out += '\\';
       out += c;
@@ -58,11 +84,16 @@ std::string quote(std::string_view s) {
       out += "\\n";
     } else if (c == '\t') {
       out += "\\t";
+    } else if (u < 0x20 || u >= 0x7f) {
+      static const char* const kHex = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
     } else {
       out += c;
     }
   }
-  return out + "\"";
+  return out + (cut ? "\"..." : "\"");
 }
 
 // YAML plain scalars that are numbers: decimal integers and floats, optional sign. No YAML 1.1
@@ -207,15 +238,32 @@ std::string read_file_or_throw(const fs::path& path, const SourceLocation* inclu
     }
     throw ConfigError(path.string(), 0, 0, "", "cannot read file: " + reason);
   };
+  if (included_from != nullptr) {
+    // Only YAML files: `include: /etc/passwd` must not echo another file's lines in messages.
+    const std::string ext = path.extension().string();
+    if (ext != ".yaml" && ext != ".yml") fail("an included file must be named *.yaml or *.yml");
+  }
+  // A regular file (after symlinks) of bounded size: not /dev/zero, a FIFO, a directory or a
+  // symlink loop, and never more than kMaxYamlBytes read.
   std::error_code ec;
-  if (fs::is_directory(path, ec)) fail("is a directory");
+  const fs::file_status st = fs::status(path, ec);
+  if (ec) fail(ec.message());
+  if (st.type() == fs::file_type::not_found) fail("No such file or directory");
+  if (st.type() == fs::file_type::directory) fail("is a directory");
+  if (st.type() != fs::file_type::regular) fail("not a regular file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) fail(ec.message());
+  const std::string cap = "larger than the " + std::to_string(kMaxYamlBytes >> 20) + " MiB limit";
+  if (size > kMaxYamlBytes) fail(cap);
   errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(errno != 0 ? std::strerror(errno) : "cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::string text(kMaxYamlBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) fail("read error");
-  return ss.str();
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxYamlBytes) fail(cap);  // grew since the size was taken
+  return text;
 }
 
 }  // namespace
@@ -256,10 +304,32 @@ std::string Range::describe() const {
 
 class ConfigNodeBuilder {
  public:
+  // Aliases share yaml-cpp nodes: a self-referencing alias is a cycle and nested aliases expand
+  // exponentially. The depth and the node budget bound both (kMaxYamlDepth, kMaxYamlNodes).
+  struct Budget {
+    std::size_t nodes = 0;
+  };
+
   static ConfigNode convert(const YAML::Node& y, const std::string& file) {
+    Budget budget;
+    return convert(y, file, 0, budget);
+  }
+
+  static ConfigNode convert(const YAML::Node& y, const std::string& file, int depth,
+                            Budget& budget) {
     ConfigNode n;
     const YAML::Mark m = y.Mark();
     n.location_ = {file, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0};
+    if (depth > kMaxYamlDepth) {
+      throw_at(n.location_, "",
+               "nested deeper than " + std::to_string(kMaxYamlDepth) +
+                   " levels (a self-referencing alias?)");
+    }
+    if (++budget.nodes > kMaxYamlNodes) {
+      throw_at(n.location_, "",
+               "more than " + std::to_string(kMaxYamlNodes) +
+                   " nodes once aliases are expanded (nested aliases?)");
+    }
     switch (y.Type()) {
       case YAML::NodeType::Undefined:
       case YAML::NodeType::Null:
@@ -273,7 +343,9 @@ class ConfigNodeBuilder {
         break;
       case YAML::NodeType::Sequence:
         n.kind_ = ConfigNode::Kind::kSequence;
-        for (const YAML::Node& item : y) n.items_.push_back(convert(item, file));
+        for (const YAML::Node& item : y) {
+          n.items_.push_back(convert(item, file, depth + 1, budget));
+        }
         break;
       case YAML::NodeType::Map:
         n.kind_ = ConfigNode::Kind::kMap;
@@ -293,7 +365,7 @@ class ConfigNodeBuilder {
                      "duplicate key (first given at line " +
                          std::to_string(prev->key_location.line) + ")");
           }
-          ConfigNode value = convert(v, file);
+          ConfigNode value = convert(v, file, depth + 1, budget);
           // An empty value (`ots:`) has no mark of its own: point at its key.
           if (value.is_null()) value.location_ = key_loc;
           n.members_.push_back({key, key_loc, std::move(value)});
@@ -306,7 +378,19 @@ class ConfigNodeBuilder {
   static ConfigNode parse(const std::string& text, const std::string& file) {
     YAML::Node root;
     try {
-      root = YAML::Load(text);
+      std::vector<YAML::Node> docs = YAML::LoadAll(text);
+      if (docs.size() > 1) {
+        const YAML::Mark m = docs[1].Mark();
+        throw ConfigError(file, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0,
+                          "", "a second YAML document (after '---'): a scenario is one document");
+      }
+      if (!docs.empty()) root = docs.front();
+    } catch (const YAML::DeepRecursion& e) {
+      // yaml-cpp's own guard says only "bad file".
+      throw ConfigError(file, e.mark.line >= 0 ? e.mark.line + 1 : 0,
+                        e.mark.column >= 0 ? e.mark.column + 1 : 0, "",
+                        "YAML nested too deeply (limit " + std::to_string(kMaxYamlDepth) +
+                            " levels)");
     } catch (const YAML::Exception& e) {
       throw ConfigError(file, e.mark.line >= 0 ? e.mark.line + 1 : 0,
                         e.mark.column >= 0 ? e.mark.column + 1 : 0, "",

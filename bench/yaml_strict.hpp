@@ -60,6 +60,15 @@ class ConfigError : public std::runtime_error {
   std::string message_;
 };
 
+// Limits on what a YAML input may be (README, "Limits and guarantees"): a regular file of at
+// most kMaxYamlBytes, one document, mappings and sequences nested at most kMaxYamlDepth deep and
+// at most kMaxYamlNodes nodes once aliases are expanded (a self-referencing alias or a "billion
+// laughs" file is an error, not a stack overflow or a runaway allocation). Included files must be
+// named *.yaml or *.yml.
+inline constexpr std::size_t kMaxYamlBytes = 4u << 20;
+inline constexpr int kMaxYamlDepth = 64;
+inline constexpr std::size_t kMaxYamlNodes = 200000;
+
 // Where a node came from. Lines and columns are 1-based (yaml-cpp's Mark is 0-based).
 struct SourceLocation {
   std::string file;

@@ -309,3 +309,75 @@ TEST_CASE("Range descriptions", "[yaml_strict]") {
   CHECK_FALSE(Range::positive().contains(0.0));
   CHECK_FALSE(Range::any().contains(std::nan("")));
 }
+
+TEST_CASE("Hostile YAML: alias cycles, alias bombs and deep nesting are errors, not crashes",
+          "[yaml_strict]") {
+  // A self-referencing alias is a cycle in yaml-cpp's node graph.
+  ConfigError e = config_error([] { parse_yaml_string("name: r\na: &a [*a]\n", "r.yaml", "."); });
+  CHECK(e.file() == "r.yaml");
+  CHECK(e.message().find("nested deeper than") != std::string::npos);
+  // "Billion laughs": nine levels of ten aliases each.
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 9; ++i) {
+    const std::string p = "*a" + std::to_string(i - 1);
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [" + p + ", " + p + ", " + p +
+            ", " + p + ", " + p + ", " + p + ", " + p + ", " + p + ", " + p + ", " + p + "]\n";
+  }
+  e = config_error([&] { parse_yaml_string(bomb, "lol.yaml", "."); });
+  CHECK(e.message().find("nodes once aliases are expanded") != std::string::npos);
+  // 10 000 levels of flow nesting: yaml-cpp's own guard, with a message that says so.
+  const std::string deep = "a: " + std::string(10000, '[') + std::string(10000, ']') + "\n";
+  e = config_error([&] { parse_yaml_string(deep, "deep.yaml", "."); });
+  CHECK(e.message().find("nested too deeply") != std::string::npos);
+  // 100 levels: below yaml-cpp's guard, above ours.
+  const std::string hundred = "a: " + std::string(100, '[') + std::string(100, ']') + "\n";
+  e = config_error([&] { parse_yaml_string(hundred, "h.yaml", "."); });
+  CHECK(e.message().find("nested deeper than 64") != std::string::npos);
+}
+
+TEST_CASE("Hostile YAML: a second document is an error", "[yaml_strict]") {
+  const ConfigError e =
+      config_error([] { parse_yaml_string("runs: 1\n---\nruns: 2\n", "two.yaml", "."); });
+  CHECK(e.line() == 3);
+  CHECK(e.message().find("second YAML document") != std::string::npos);
+  // One document with an explicit start marker is fine.
+  CHECK(read("---\nruns: 1\n").require<int>("runs") == 1);
+}
+
+TEST_CASE("Hostile YAML: only regular files of bounded size are read", "[yaml_strict]") {
+  TempDir dir;
+  // Devices and directories end at once instead of reading forever.
+  ConfigError e = config_error([] { load_yaml_file("/dev/zero"); });
+  CHECK(e.message() == "cannot read file: not a regular file");
+  e = config_error([&] { load_yaml_file(dir.path); });
+  CHECK(e.message() == "cannot read file: is a directory");
+  // A symlink loop.
+  fs::create_symlink(dir.path / "loop.yaml", dir.path / "loop.yaml");
+  e = config_error([&] { load_yaml_file(dir.path / "loop.yaml"); });
+  CHECK(e.message().find("symbolic links") != std::string::npos);
+  // Larger than the cap (sparse: no disk used).
+  {
+    std::ofstream big(dir.path / "big.yaml");
+  }
+  fs::resize_file(dir.path / "big.yaml", kMaxYamlBytes + 1);
+  e = config_error([&] { load_yaml_file(dir.path / "big.yaml"); });
+  CHECK(e.message().find("MiB limit") != std::string::npos);
+}
+
+TEST_CASE("Hostile YAML: includes are YAML files only and never echo other files", "[yaml_strict]") {
+  TempDir dir;
+  dir.write("secret.txt", "root:$6$hash:19000:0:99999:7:::\n");
+  const fs::path top = dir.write("top.yaml", "include: secret.txt\n");
+  ConfigError e = config_error([&] { load_yaml_file(top); });
+  CHECK(e.file() == top.string());
+  CHECK(e.message().find("*.yaml or *.yml") != std::string::npos);
+  CHECK(std::string(e.what()).find("hash") == std::string::npos);
+  e = config_error([&] { load_yaml_file(dir.write("dev.yaml", "include: /dev/zero\n")); });
+  CHECK(e.message().find("*.yaml or *.yml") != std::string::npos);
+  // A long or binary scalar is cut and escaped in messages.
+  const YamlReader r = read("x: \"" + std::string(500, 'a') + "\"\ny: \"\\xff\\x01\"\n");
+  e = config_error([&] { r.require<double>("x"); });
+  CHECK(e.message().size() < 200);
+  e = config_error([&] { r.require<double>("y"); });
+  CHECK(e.message().find("\\xC3\\xBF\\x01") != std::string::npos);
+}
