@@ -674,6 +674,18 @@ Json Json::parse(std::string_view text, const std::string& source_name) {
 }
 
 Json Json::load_file(const std::filesystem::path& path) {
+  // A regular file of at most 64 MiB (a baseline), not a device that never ends.
+  namespace fs = std::filesystem;
+  constexpr std::uintmax_t kMaxBytes = std::uintmax_t{64} << 20;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  const auto fail = [&](const std::string& why) {
+    throw JsonParseError(path.string(), 0, 0, "cannot read file: " + why);
+  };
+  if (ec) fail(ec.message());
+  if (st.type() == fs::file_type::directory) fail("is a directory");
+  if (st.type() != fs::file_type::regular) fail("not a regular file");
+  if (fs::file_size(path, ec) > kMaxBytes || ec) fail("larger than the 64 MiB limit");
   errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in || std::filesystem::is_directory(path)) {

@@ -136,10 +136,32 @@ class Bookkeeper {
     report_.source = std::string(source);
   }
 
-  // Next physical line; false at end of input. Strips a trailing '\r' (CRLF files).
+  // Next physical line; false at end of input. Strips a trailing '\r' (CRLF files) and a UTF-8
+  // byte order mark before the first line. A line longer than kMaxLineBytes is an error: a file
+  // of one endless line (a sparse file, binary data) is refused after that many bytes.
   bool next_line(std::istream& in, std::string& line) {
-    if (!std::getline(in, line)) return false;
+    line.clear();
+    std::streambuf* sb = in.rdbuf();
+    bool any = false;
+    for (;;) {
+      const int c = sb == nullptr ? std::char_traits<char>::eof() : sb->sbumpc();
+      if (c == std::char_traits<char>::eof()) {
+        in.setstate(std::ios::eofbit);
+        if (!any) return false;
+        break;
+      }
+      any = true;
+      if (c == '\n') break;
+      if (line.size() >= kMaxLineBytes) {
+        std::ostringstream msg;
+        msg << report_.source << ": line " << report_.lines + 1 << " is longer than "
+            << kMaxLineBytes << " bytes: not a text recording of rows";
+        throw RecordingError(msg.str(), report_);
+      }
+      line.push_back(static_cast<char>(c));
+    }
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (report_.lines == 0 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     ++report_.lines;
     return true;
   }
@@ -226,14 +248,47 @@ bool is_comment_or_blank(std::string_view line, const std::string& prefix) {
   return !prefix.empty() && t.substr(0, prefix.size()) == prefix;
 }
 
+// A regular file (after symlinks) of at most kMaxRecordingBytes: not a directory, a device such
+// as /dev/zero, a FIFO or a symlink loop.
 std::ifstream open_or_throw(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) {
-    ReadReport r;
-    r.source = file.string();
-    throw RecordingError(file.string() + ": cannot open for reading", r);
+  namespace fs = std::filesystem;
+  ReadReport r;
+  r.source = file.string();
+  const auto fail = [&](const std::string& why) {
+    throw RecordingError(file.string() + ": cannot open for reading: " + why, r);
+  };
+  std::error_code ec;
+  const fs::file_status st = fs::status(file, ec);
+  if (ec) fail(ec.message());
+  if (st.type() == fs::file_type::directory) fail("is a directory");
+  if (st.type() != fs::file_type::regular) fail("not a regular file");
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec) fail(ec.message());
+  if (size > kMaxRecordingBytes) {
+    fail(std::to_string(size) + " bytes, larger than the " + std::to_string(kMaxRecordingBytes >> 20) +
+         " MiB limit");
   }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) fail("cannot open");
   return in;
+}
+
+// A header name for a message: non-printable bytes as \xNN, cut after 40 bytes.
+std::string shown(std::string_view s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size() && i < 40; ++i) {
+    const auto u = static_cast<unsigned char>(s[i]);
+    if (u < 0x20 || u >= 0x7f) {
+      static const char* const kHex = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += s[i];
+    }
+  }
+  if (s.size() > 40) out += "...";
+  return out;
 }
 
 // ---- column-mapping spec --------------------------------------------------------------------
@@ -675,8 +730,10 @@ std::size_t resolve(const ColumnRef& ref, const std::vector<std::string>& header
   const auto it = std::find(header.begin(), header.end(), ref.name);
   if (it == header.end()) {
     std::ostringstream msg;
-    msg << source << ": no column named \"" << ref.name << "\" in the header (columns:";
-    for (std::size_t i = 0; i < header.size(); ++i) msg << (i ? ", " : " ") << '"' << header[i] << '"';
+    msg << source << ": no column named \"" << shown(ref.name) << "\" in the header of " << header.size()
+        << " columns (";
+    for (std::size_t i = 0; i < header.size() && i < 20; ++i) msg << (i ? ", " : "") << '"' << shown(header[i]) << '"';
+    if (header.size() > 20) msg << ", ...";
     msg << ")";
     ReadReport r;
     r.source = std::string(source);

@@ -141,6 +141,12 @@ struct ColumnMapping {
 };
 
 // Tolerances and rejection threshold. Defaults documented per field.
+// Limits on a recording (README, "Limits and guarantees"): a regular file (after symlinks) of at
+// most kMaxRecordingBytes, lines of at most kMaxLineBytes. Lines are read one at a time, so the
+// memory a read takes follows the rows kept, not the file's size.
+inline constexpr std::uintmax_t kMaxRecordingBytes = std::uintmax_t{1} << 30;
+inline constexpr std::size_t kMaxLineBytes = std::size_t{1} << 16;
+
 struct ReadOptions {
   // Reject the file when skipped rows / data rows exceeds this (0.5: bad rows dominate).
   double max_bad_fraction = 0.5;

@@ -143,8 +143,15 @@ AllanNoiseFit fit_allan_noise(std::span<const AllanPoint> curve, const AllanFitO
   const int n_enabled = static_cast<int>(std::count(std::begin(enabled), std::end(enabled), true));
   if (n_enabled == 0) throw std::invalid_argument("fit_allan_noise: no term enabled");
   if (static_cast<int>(pts.size()) < n_enabled) {
+    const bool all_zero = !curve.empty() && std::all_of(curve.begin(), curve.end(), [](const AllanPoint& p) {
+      return p.adev == 0.0;
+    });
+    if (all_zero)
+      throw std::invalid_argument("fit_allan_noise: the data are constant (every Allan deviation is 0): "
+                                  "a stuck or coarsely quantised sensor, or the wrong column?");
     throw std::invalid_argument("fit_allan_noise: " + std::to_string(pts.size()) + " usable points for " +
-                                std::to_string(n_enabled) + " terms");
+                                std::to_string(n_enabled) + " terms (points need tau in the fit range, "
+                                "enough clusters and a deviation > 0)");
   }
 
   // Try every subset of the enabled terms; keep the best one whose coefficients are all >= 0.

@@ -279,16 +279,30 @@ void check_reasons(std::span<const OtsSample> samples, std::span<const OtsHidden
   }
 }
 
+// A regular file (not /dev/zero, a FIFO or a directory) of at most 1 GiB, the cap of every
+// recording input (README, "Limits and guarantees").
 std::string read_file(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  constexpr std::uintmax_t kMaxBytes = std::uintmax_t{1} << 30;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec) throw CsvError(path.string(), 0, 0, "cannot open: " + ec.message());
+  if (st.type() == fs::file_type::directory) throw CsvError(path.string(), 0, 0, "cannot open: is a directory");
+  if (st.type() != fs::file_type::regular) throw CsvError(path.string(), 0, 0, "cannot open: not a regular file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxBytes) throw CsvError(path.string(), 0, 0, "larger than the 1024 MiB limit");
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr) throw CsvError(path.string(), 0, 0, std::string("cannot open: ") + std::strerror(errno));
   std::string text;
   std::array<char, 1 << 16> chunk{};
   std::size_t n;
-  while ((n = std::fread(chunk.data(), 1, chunk.size(), f)) > 0) text.append(chunk.data(), n);
+  while ((n = std::fread(chunk.data(), 1, chunk.size(), f)) > 0 && text.size() <= kMaxBytes) {
+    text.append(chunk.data(), n);
+  }
   const bool failed = std::ferror(f) != 0;
   std::fclose(f);
   if (failed) throw CsvError(path.string(), 0, 0, "read error");
+  if (text.size() > kMaxBytes) throw CsvError(path.string(), 0, 0, "larger than the 1024 MiB limit");
   return text;
 }
 

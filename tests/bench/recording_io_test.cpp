@@ -2,7 +2,11 @@
 
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <string>
@@ -465,4 +469,43 @@ TEST_CASE("recording: timestamps parse exactly from decimal text", "[recording]"
   CHECK_FALSE(parse_time_ns("1e10", TimeUnit::s, t));  // 1e19 ns > int64 max 9.22e18
   REQUIRE(parse_time_ns("9.2e9", TimeUnit::s, t));
   CHECK(t == 9'200'000'000'000'000'000LL);
+}
+
+TEST_CASE("Hostile recordings: only regular files of bounded size, lines of bounded length",
+          "[recording]") {
+  const auto m = ColumnMapping::parse("time=t,quat=qw,qx,qy,qz,pos=x,y,z");
+  // A device that never ends, and a directory: refused before a byte is read.
+  CHECK_THROWS_WITH(read_ots_csv(std::filesystem::path("/dev/zero"), m), Catch::Contains("not a regular file"));
+  CHECK_THROWS_WITH(read_imu_text(std::filesystem::temp_directory_path()), Catch::Contains("is a directory"));
+  // A 2 GB sparse file: refused by its size at once.
+  const auto dir = std::filesystem::temp_directory_path() / ("otsimu-hostile-rec-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto sparse = dir / "sparse.csv";
+  { std::ofstream f(sparse); }
+  std::filesystem::resize_file(sparse, std::uintmax_t{2} << 30);
+  CHECK_THROWS_WITH(read_imu_text(sparse), Catch::Contains("MiB limit"));
+  // Below the cap but one endless line: refused after kMaxLineBytes, not read whole.
+  std::filesystem::resize_file(sparse, std::uintmax_t{300} << 20);
+  CHECK_THROWS_WITH(read_ots_csv(sparse, m), Catch::Contains("line 1 is longer than"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("A UTF-8 byte order mark before the header is dropped, and header names in messages are visible",
+          "[recording]") {
+  std::istringstream in("\xEF\xBB\xBFt,qw,qx,qy,qz,x,y,z\n0,1,0,0,0,0,0,0\n1,1,0,0,0,0,0,0\n");
+  const OtsRecording rec = read_ots_csv(in, "bom.csv", ColumnMapping::parse("time=t,quat=qw,qx,qy,qz,pos=x,y,z"));
+  CHECK(rec.samples.size() == 2);
+  // A name that is not in the header: non-printable bytes shown, a long header cut.
+  std::string header = "\x01t";
+  for (int i = 0; i < 1000; ++i) header += ",c" + std::to_string(i);
+  std::istringstream wide(header + "\n");
+  try {
+    read_ots_csv(wide, "wide.csv", ColumnMapping::parse("time=t,quat=qw,qx,qy,qz,pos=x,y,z"));
+    FAIL("no error");
+  } catch (const RecordingError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("\"\\x01t\"") != std::string::npos);
+    CHECK(what.find("1001 columns") != std::string::npos);
+    CHECK(what.size() < 600);
+  }
 }
