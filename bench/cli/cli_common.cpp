@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -46,9 +47,13 @@ std::vector<std::filesystem::path> expand_scenarios(const std::vector<std::strin
   std::vector<std::filesystem::path> out;
   for (const std::string& a : args) {
     const std::filesystem::path p(a);
-    if (std::filesystem::is_directory(p)) {
+    // Non-throwing: a symlink loop or an unreadable path is the loader's "cannot read file" (exit 2).
+    std::error_code ec;
+    if (std::filesystem::is_directory(p, ec)) {
       std::vector<std::filesystem::path> files;
-      for (const auto& e : std::filesystem::directory_iterator(p))
+      auto it = std::filesystem::directory_iterator(p, ec);
+      if (ec) throw ConfigError(a, 0, 0, "", "cannot read folder: " + ec.message());
+      for (const auto& e : it)
         if (e.is_regular_file() && (e.path().extension() == ".yaml" || e.path().extension() == ".yml"))
           files.push_back(e.path());
       std::sort(files.begin(), files.end());
@@ -59,6 +64,11 @@ std::vector<std::filesystem::path> expand_scenarios(const std::vector<std::strin
     }
   }
   return out;
+}
+
+void warn_nan_figures(const Json& summary, const std::string& command) {
+  for (const std::string& f : bench::nan_figures(summary))
+    std::cerr << "otsimu " << command << ": warning: " << f << " is not a number (no run gave this figure)\n";
 }
 
 }  // namespace otsimu::cli

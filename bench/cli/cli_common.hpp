@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/json.hpp"
+#include "bench/regression_check.hpp"
 #include "bench/cli_args.hpp"
 #include "bench/scenario.hpp"
 
@@ -38,6 +40,10 @@ class Progress {
 // The SCENARIO file's variant selected by --variant (0-based, file order); a UsageError naming
 // `command` when it is out of range.
 bench::Scenario selected_variant(const Args& args, const std::string& command);
+
+// bench::nan_figures as warnings on stderr (`bench`, `replay`): a NaN figure never passes
+// without a word.
+void warn_nan_figures(const Json& summary, const std::string& command);
 
 // SCENARIO arguments: files, or folders whose *.yaml files are taken in name order.
 std::vector<std::filesystem::path> expand_scenarios(const std::vector<std::string>& args);

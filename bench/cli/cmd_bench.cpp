@@ -7,63 +7,12 @@
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/json.hpp"
+#include "bench/regression_check.hpp"
 #include "bench/output_dir.hpp"
 #include "bench/report.hpp"
 #include "bench/runner.hpp"
 
 namespace otsimu::cli {
-namespace {
-
-struct CheckFailure {
-  std::string where, metric;
-  double value, baseline, allowed;
-};
-
-// Every figure of `current` that the baseline also has and that got worse than allowed.
-// Lower is better for all figures checked.
-std::vector<CheckFailure> check_against(const Json& current, const Json& baseline, double tolerance) {
-  std::vector<CheckFailure> fails;
-  const Json* cs = current.find("scenarios");
-  const Json* bs = baseline.find("scenarios");
-  if (!cs || !bs) throw std::invalid_argument("--check: the baseline has no \"scenarios\" (not a summary.json?)");
-  for (const Json& sc : cs->elements()) {
-    const Json* sb = nullptr;
-    for (const Json& b : bs->elements())
-      if (b.at("name") == sc.at("name")) sb = &b;
-    if (!sb) continue;
-    const Json& cv = sc.at("variants");
-    const Json& bv = sb->at("variants");
-    for (std::size_t i = 0; i < cv.size() && i < bv.size(); ++i) {
-      const std::string where = sc.at("name").as_string() + " / " + cv[i].at("label").as_string();
-      auto compare = [&](const std::string& what, const Json* a, const Json* b) {
-        if (!a || !b || !a->is_number() || !b->is_number()) return;
-        const double allowed = b->as_double() * (1.0 + tolerance) + 1e-12;
-        if (a->as_double() > allowed) fails.push_back({where, what, a->as_double(), b->as_double(), allowed});
-      };
-      if (const Json* cf = cv[i].find("filters")) {
-        const Json* bf = bv[i].find("filters");
-        if (!bf) continue;
-        for (const auto& [name, f] : cf->members()) {
-          const Json* g = bf->find(name);
-          if (!g) continue;
-          for (const char* m : {"mean", "p95"})
-            compare(name + ".divergence_rate_deg_s." + m, f.at("divergence_rate_deg_s").find(m),
-                    g->at("divergence_rate_deg_s").find(m));
-          compare(name + ".tip_error_mm.mean", f.at("tip_error_mm").find("mean"), g->at("tip_error_mm").find("mean"));
-        }
-      }
-      if (const Json* t2 = cv[i].find("table2")) {
-        const Json* b2 = bv[i].find("table2");
-        for (const char* imu : {"imu1", "imu2"})
-          if (b2) compare(std::string("table2.") + imu + ".rms_after_g0", t2->at(imu).find("rms_after_g0"),
-                          b2->at(imu).find("rms_after_g0"));
-      }
-    }
-  }
-  return fails;
-}
-
-}  // namespace
 
 void add_bench(CommandSet& cmds) {
   Command& c = cmds.add("bench", "Monte Carlo benchmark of the filters on scenarios (the main job)");
@@ -98,7 +47,12 @@ int run_bench(const Args& args) {
   std::vector<std::vector<bench::Scenario>> all;
   for (const auto& f : files) all.push_back(bench::load_scenario(f));
   std::optional<Json> baseline;
-  if (args.has("check")) baseline = Json::load_file(args.get("check"));
+  if (args.has("check")) {
+    baseline = Json::load_file(args.get("check"));
+    std::vector<std::string> names;
+    for (const auto& variants : all) names.push_back(variants.front().name);
+    bench::check_baseline_usable(*baseline, args.get("check"), names);
+  }
 
   OutputDir out(args.get("out"));
   Json summary = Json::object();
@@ -188,15 +142,28 @@ int run_bench(const Args& args) {
   write_text_file(out.file("summary.json"), summary.dump() + "\n");
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all_tracking));
   std::filesystem::remove(out.file("plots/.keep"));
+  if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
   if (!quiet) std::cerr << "wrote " << out.committed_files().size() << " files to " << out.out().string() << "\n";
+  warn_nan_figures(summary, "bench");
 
   if (baseline) {
-    const auto fails = check_against(summary, *baseline, args.get_double("tolerance"));
+    std::size_t compared = 0;
+    const auto fails = bench::check_against(summary, *baseline, args.get_double("tolerance"), compared);
     if (!fails.empty()) {
-      for (const auto& f : fails)
-        std::cerr << "otsimu bench: regression: " << f.where << ": " << f.metric << " = " << f.value
-                  << " is worse than the baseline " << f.baseline << " allows (" << f.allowed << ")\n";
+      for (const auto& f : fails) {
+        if (std::isnan(f.value))
+          std::cerr << "otsimu bench: regression: " << f.where << ": " << f.metric
+                    << " is not a number (the baseline has " << f.baseline << ")\n";
+        else
+          std::cerr << "otsimu bench: regression: " << f.where << ": " << f.metric << " = " << f.value
+                    << " is worse than the baseline " << f.baseline << " allows (" << f.allowed << ")\n";
+      }
+      return kExitCheckFailed;
+    }
+    if (compared == 0) {
+      std::cerr << "otsimu bench: check: no figure of this run could be compared with " << args.get("check")
+                << " (no matching variant or filter with a number in the baseline)\n";
       return kExitCheckFailed;
     }
     if (!quiet) std::cerr << "check: no figure worse than " << args.get("check") << " allows\n";

@@ -409,6 +409,7 @@ int run_replay(const Args& args) {
   const std::string health = bench::health_text(result.variant);
   std::cout << (health.empty() ? "health: no warnings\n" : health);
   std::cerr << "wrote " << out.committed_files().size() << " files to " << out.out().string() << "\n";
+  warn_nan_figures(summary, "replay");
   return kExitOk;
 }
 
