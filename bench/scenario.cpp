@@ -1,5 +1,6 @@
 #include "bench/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -7,6 +8,31 @@
 
 namespace otsimu::bench {
 namespace {
+
+// What a run can do (README, "Limits and guarantees"): every time of the timeline within
+// kMaxRunS, at most kMaxImuSamples per IMU over the whole run, an IMU rate the simulator can
+// sample. A scenario beyond them is refused at load, before any physics runs.
+constexpr double kMaxRunS = 1000.0;
+constexpr double kMaxImuRateHz = 10000.0;
+constexpr double kMaxImuSamples = 2e6;
+
+Range run_time(double lo = 0.0, bool lo_exclusive = false) {
+  Range r = Range::between(lo, kMaxRunS);
+  r.min_exclusive = lo_exclusive;
+  return r;
+}
+
+// A scenario name becomes file names (plots/figure4_<name>.png) and JSON strings: letters,
+// digits, '_', '-', '.' and '+', not starting with '.', at most 64 bytes.
+bool valid_name(const std::string& n) {
+  if (n.empty() || n.size() > 64 || n.front() == '.' || n.front() == '-') return false;
+  for (const char c : n) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+                    c == '-' || c == '.' || c == '+';
+    if (!ok) return false;
+  }
+  return true;
+}
 
 // A YamlReader that also writes every value it hands out (given or defaulted) into the
 // scenario's `effective` JSON, so the report echoes exactly what ran.
@@ -159,13 +185,18 @@ OtsPlacement read_placement(const Rec& r, const OtsPlacement& fallback) {
   return p;
 }
 
-std::vector<std::pair<double, double>> read_windows(const Rec& r, std::string_view key) {
+// Windows of [start_s, end_s] within the run's [0, run_end_s]: one past the end hides nothing
+// the metrics see.
+std::vector<std::pair<double, double>> read_windows(const Rec& r, std::string_view key, double run_end_s) {
   std::vector<std::pair<double, double>> out;
   Json arr = Json::array();
   for (const YamlReader& w : r.reader().get_maps(key)) {
     const double a = w.require<double>("start_s", Range::at_least(0));
     const double b = w.require<double>("end_s", Range::at_least(0));
     if (b <= a) w.fail_at("end_s", "must be greater than start_s = " + std::to_string(a));
+    if (b > run_end_s)
+      w.fail_at("end_s", "is beyond the run's end at " + std::to_string(run_end_s) +
+                             " s (motion.rest_s + occlusion.accumulate_s + occlusion.window_s)");
     out.emplace_back(a, b);
     Json o = Json::object();
     o["start_s"] = a;
@@ -188,6 +219,9 @@ void read_filters(const Rec& root, Scenario& s) {
     }
   } else if (!node->is_sequence()) {
     root.fail_at("filters", "expected a sequence of filter names or mappings, got " + node->describe());
+  } else if (node->items().empty()) {
+    // No filter: no figure at all (an empty runs.csv).
+    root.fail_at("filters", "is empty: name at least one filter (paper, eskf, gyro), or leave the key out for all three");
   } else {
     for (std::size_t i = 0; i < node->items().size(); ++i) {
       const ConfigNode& item = node->items()[i];
@@ -262,6 +296,9 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
   YamlReader top(tree);
   Rec r(top, &s.effective);
   s.name = r.require<std::string>("name");
+  if (!valid_name(s.name))
+    top.fail_at("name", "must be 1 to 64 letters, digits, '_', '-', '.' or '+', not starting with '.' or '-' "
+                        "(it names output files)");
   s.description = r.get<std::string>("description", "");
   s.experiment = r.get_enum<Experiment>("experiment", Experiment::kTracking,
                                         {{"tracking", Experiment::kTracking}, {"calibration", Experiment::kCalibration}});
@@ -270,11 +307,11 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
 
   {
     const Rec p = r.child("physics");
-    s.settle_s = p.get<double>("settle_s", 1.0, Range::at_least(0));
+    s.settle_s = p.get<double>("settle_s", 1.0, run_time());
   }
   {
     const Rec m = r.child("motion");
-    s.rest_s = m.get<double>("rest_s", 5.0, Range::at_least(0));
+    s.rest_s = m.get<double>("rest_s", 5.0, run_time());
     s.motion.type = m.get_enum<MotionSpec::Type>("type", MotionSpec::Type::kSine,
                                                  {{"static", MotionSpec::Type::kStatic},
                                                   {"sine", MotionSpec::Type::kSine},
@@ -340,12 +377,27 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
     } catch (const std::invalid_argument& e) {
       r.fail_at("imu", e.what());
     }
+    for (const auto* p : {&s.imu1, &s.imu2}) {
+      if (p->rate_hz > kMaxImuRateHz)
+        r.fail_at(p == &s.imu1 && r.has("imu1") ? "imu1" : p == &s.imu2 && r.has("imu2") ? "imu2" : "imu",
+                  "rate_hz = " + std::to_string(p->rate_hz) + " is above the simulator's " +
+                      std::to_string(static_cast<int>(kMaxImuRateHz)) + " Hz");
+    }
   }
   if (s.experiment == Experiment::kTracking) {
     const Rec o = r.child("occlusion");
-    s.occlusion.accumulate_s = o.get<double>("accumulate_s", 10.0, Range::at_least(0));
-    s.occlusion.window_s = o.get<double>("window_s", 10.0, Range::greater_than(0.1));
-    s.occlusion.extra_windows_s = read_windows(o, "windows");
+    // No visible motion before the window leaves the filters nothing to accumulate: NaN figures.
+    s.occlusion.accumulate_s = o.get<double>("accumulate_s", 10.0, run_time(0.0, true));
+    s.occlusion.window_s = o.get<double>("window_s", 10.0, run_time(0.1, true));
+    if (s.duration_s() > kMaxRunS)
+      o.fail_at("window_s", "the run (rest_s + accumulate_s + window_s = " + std::to_string(s.duration_s()) +
+                                " s) is longer than the " + std::to_string(static_cast<int>(kMaxRunS)) + " s limit");
+    s.occlusion.extra_windows_s = read_windows(o, "windows", s.duration_s());
+    const double samples = (s.settle_s + s.duration_s()) * std::max(s.imu1.rate_hz, s.imu2.rate_hz);
+    if (samples > kMaxImuSamples)
+      o.fail_at("window_s", "the run of " + std::to_string(s.settle_s + s.duration_s()) + " s at the IMU rate gives " +
+                                std::to_string(static_cast<long long>(samples)) + " samples per IMU, above the limit of " +
+                                std::to_string(static_cast<long long>(kMaxImuSamples)));
     s.occlusion.dropout_probability = o.get<double>("dropout_probability", 0.0, Range::between(0, 1));
     s.occlusion.line_of_sight = o.get<bool>("line_of_sight", false);
     s.occlusion.schedule_window = o.get<bool>("schedule_window", true);
@@ -376,8 +428,8 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
                                                         {{"sphere", CalibrationSpec::AccelModel::kSphere},
                                                          {"ellipsoid", CalibrationSpec::AccelModel::kEllipsoid}});
     cal.poses = c.get<int>("poses", 60, Range::between(1, 10000));
-    cal.settle_s = c.get<double>("settle_s", 1.0, Range::at_least(0.1));
-    cal.record_s = c.get<double>("record_s", 2.0, Range::at_least(0.1));
+    cal.settle_s = c.get<double>("settle_s", 1.0, Range::between(0.1, 60));
+    cal.record_s = c.get<double>("record_s", 2.0, Range::between(0.1, 60));
   }
   if (s.experiment == Experiment::kTracking) read_filters(r, s);
   read_top_level_tuning(r, s);
