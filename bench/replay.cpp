@@ -101,6 +101,38 @@ Json report_json(const recording::ReadReport& r) {
 Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
 Json quat_json(const Quat& q) { return Json::array_of(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
 
+// A recording the filters can run on: at least 2 visible OTS frames, at least 1 s of IMU, the
+// OTS frames overlapping the IMU's time by at least 1 s, and no IMU gap longer than 1 s (the
+// filters cannot propagate across it). Anything less gives only NaN figures: an error.
+void check_coverage(const sensors::SampleStream& st, const std::string& imu_source, const std::string& ots_source) {
+  constexpr TimeNs kSecond = 1'000'000'000;
+  const auto secs = [](TimeNs t) { return std::to_string(static_cast<double>(t) * 1e-9); };
+  std::vector<TimeNs> ots;
+  for (const OtsSample& o : st.ots)
+    if (o.visible) ots.push_back(o.t_ns);
+  if (ots.size() < 2)
+    throw std::invalid_argument(ots_source + ": only " + std::to_string(ots.size()) +
+                                " visible OTS frame(s): the filters need a tracked stream");
+  std::sort(ots.begin(), ots.end());
+  std::vector<TimeNs> imu;
+  for (const ImuSample& m : st.imu)
+    if (m.imu == ImuId::I2) imu.push_back(m.t_ns);
+  if (imu.size() < 2) throw std::invalid_argument(imu_source + ": fewer than 2 IMU samples");
+  const TimeNs i0 = imu.front(), i1 = imu.back();
+  if (i1 - i0 < kSecond)
+    throw std::invalid_argument(imu_source + ": the IMU covers only " + secs(i1 - i0) + " s; at least 1 s is needed");
+  for (std::size_t k = 1; k < imu.size(); ++k)
+    if (imu[k] - imu[k - 1] > kSecond)
+      throw std::invalid_argument(imu_source + ": a gap of " + secs(imu[k] - imu[k - 1]) + " s in the IMU after t = " +
+                                  secs(imu[k - 1]) + " s (limit 1 s): the filters cannot bridge it");
+  const TimeNs lo = std::max(i0, ots.front()), hi = std::min(i1, ots.back());
+  if (hi - lo < kSecond)
+    throw std::invalid_argument(ots_source + ": the OTS frames (t = " + secs(ots.front()) + " to " + secs(ots.back()) +
+                                " s) overlap the IMU's (t = " + secs(i0) + " to " + secs(i1) + " s) by " +
+                                (hi > lo ? secs(hi - lo) : std::string("0")) +
+                                " s; at least 1 s is needed (same clock and time unit?)");
+}
+
 }  // namespace
 
 bool OrientationSeries::at(TimeNs t, Quat& q) const {
@@ -141,6 +173,7 @@ Recording read_recording(const RecordingFiles& f) {
     }
     rec.reports.push_back(std::move(h.imu_report));
     rec.reports.push_back(std::move(h.ots_report));
+    check_coverage(rec.stream, f.hdf5.string(), f.hdf5.string());
     rec.t0_ns = std::min(rec.stream.imu.front().t_ns, rec.stream.ots.front().t_ns);
     return rec;
   }
@@ -205,6 +238,7 @@ Recording read_recording(const RecordingFiles& f) {
   const std::string ots_unit = f.ots_format == PoseFileFormat::kCsv && f.ots_columns ? unit_name(f.ots_columns->time_unit) : "ns";
   for (const recording::ReadReport& r : rec.reports)
     check_time_rate(r.median_spacing_ns, r.source, r.source.find(f.ots.filename().string()) != std::string::npos ? ots_unit : imu_unit);
+  check_coverage(rec.stream, f.imu.string(), f.ots.string());
   rec.t0_ns = std::min(rec.stream.imu.front().t_ns, rec.stream.ots.front().t_ns);
   return rec;
 }

@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/json.hpp"
@@ -63,6 +65,13 @@ int run_pivot(const Args& args) {
   po.min_rotation_spread_rad = args.get_double("min-spread-deg") * kRadPerDeg;
   po.min_max_angle_rad = args.get_double("min-angle-deg") * kRadPerDeg;
   const characterisation::PivotResult r = characterisation::pivot_calibrate(rec.samples, po);
+  // A rank-deficient set has no unique tip: its "+- 0.000 mm" would be the pseudo-inverse's, not
+  // an uncertainty. An error, not a figure.
+  if (r.rank < 6)
+    throw std::invalid_argument(file + ": the " + std::to_string(r.pose_count) + " poses determine only " +
+                                std::to_string(r.rank) + " of the 6 unknowns (tip offset and pivot point): " +
+                                "they rotate too little (or about one axis only); swing the instrument about "
+                                "its tip in two directions");
 
   std::ostringstream os;
   char buf[256];
