@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace otsimu {
@@ -29,6 +30,35 @@ void install_handlers_now() {
   sa.sa_flags = SA_RESETHAND;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);  // the terminal closed: stop as for Ctrl-C
+  // A closed stdout (`otsimu bench ... | head -c 10`): stop as for Ctrl-C, and keep the handler
+  // (no SA_RESETHAND) so that the writes still to come fail with EPIPE instead of killing the
+  // process before the staging folder is removed.
+  struct sigaction pipe {};
+  pipe.sa_handler = on_signal;
+  sigemptyset(&pipe.sa_mask);
+  sigaction(SIGPIPE, &pipe, nullptr);
+}
+
+// Staging folders of earlier runs killed outright (SIGKILL, power loss) for the same --out:
+// ".<name>.staging-<pid>-<n>" whose process is gone. Removed before staging anew.
+void remove_stale_staging(const fs::path& base, const std::string& name) {
+  const std::string prefix = "." + name + ".staging-";
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(base, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    const std::string f = it->path().filename().string();
+    if (f.rfind(prefix, 0) != 0) continue;
+    const std::string rest = f.substr(prefix.size());
+    const std::size_t dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos) continue;
+    if (!std::all_of(rest.begin(), rest.begin() + static_cast<std::ptrdiff_t>(dash), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    const long pid = std::strtol(rest.substr(0, dash).c_str(), nullptr, 10);
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
+    std::error_code ignore;
+    if (it->is_directory(ignore)) fs::remove_all(it->path(), ignore);
+  }
 }
 
 // A hidden name unique to this process and call, for staging folders and temporary files:
@@ -46,7 +76,7 @@ std::string hidden_name(const std::string& name, const char* tag,
 }
 
 fs::path normalised_absolute(const fs::path& p) {
-  if (p.empty()) throw OutputError("output path is empty");
+  if (p.empty()) throw OutputPathError("output path is empty");
   fs::path a = fs::absolute(p).lexically_normal();
   if (a.filename().empty()) a = a.parent_path();  // "out/" -> "out"
   return a;
@@ -64,11 +94,11 @@ std::string errno_text(int e) { return std::strerror(e); }
 void check_writable_folder(const fs::path& dir, const fs::path& for_output) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) {
-    throw OutputError("cannot write '" + for_output.string() + "': '" + dir.string() +
+    throw OutputPathError("cannot write '" + for_output.string() + "': '" + dir.string() +
                       "' is not a folder");
   }
   if (::access(dir.c_str(), W_OK | X_OK) != 0) {
-    throw OutputError("cannot write '" + for_output.string() + "': '" + dir.string() +
+    throw OutputPathError("cannot write '" + for_output.string() + "': '" + dir.string() +
                       "': " + errno_text(errno));
   }
 }
@@ -102,7 +132,7 @@ OutputDir::OutputDir(const fs::path& out) : out_(normalised_absolute(out)) {
   std::error_code ec;
   if (fs::exists(out_, ec)) {
     if (!fs::is_directory(out_, ec)) {
-      throw OutputError("output folder '" + out_.string() + "' exists and is not a folder");
+      throw OutputPathError("output folder '" + out_.string() + "' exists and is not a folder");
     }
     check_writable_folder(out_, out_);
   }
@@ -113,6 +143,7 @@ OutputDir::OutputDir(const fs::path& out) : out_(normalised_absolute(out)) {
     base = out_;
   }
   check_writable_folder(base, out_);
+  remove_stale_staging(base, out_.filename().string());
   staging_ = base / hidden_name(out_.filename().string(), ".staging-");
   if (!fs::create_directory(staging_, ec) || ec) {
     const std::string reason = ec ? ec.message() : "already exists";
@@ -199,7 +230,7 @@ void OutputDir::commit() {
 OutputFile::OutputFile(const fs::path& target) : target_(normalised_absolute(target)) {
   std::error_code ec;
   if (fs::is_directory(target_, ec)) {
-    throw OutputError("output file '" + target_.string() + "' is a folder");
+    throw OutputPathError("output file '" + target_.string() + "' is a folder");
   }
   const fs::path base = fs::exists(target_.parent_path(), ec) ? target_.parent_path()
                                                               : nearest_existing_ancestor(target_);

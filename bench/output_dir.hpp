@@ -25,6 +25,13 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The output path itself cannot be used (empty, a file, under a file, a device such as /dev/null,
+// not writable): bad input, found before any work (the command line exits 2, not 3).
+class OutputPathError : public OutputError {
+ public:
+  using OutputError::OutputError;
+};
+
 class OutputDir {
  public:
   // Prepares staging for the folder `out` (which need not exist yet). The staging folder is a

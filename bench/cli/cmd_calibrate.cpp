@@ -97,6 +97,7 @@ int calibrate_recording(const Args& args) {
     os << buf;
   }
   write_text_file(out.file("calibration.json"), j.dump() + "\n");
+  if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
   std::cout << os.str();
   return kExitOk;
@@ -134,6 +135,7 @@ int calibrate_scenario(const Args& args) {
   j["run"] = run;
   write_text_file(out.file("calibration.json"), j.dump() + "\n");
   bench::plot_calibration(r, out.file("figure4.png"));
+  if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
   std::cout << bench::calibration_table(r);
   return kExitOk;

@@ -293,6 +293,7 @@ int run_tune(const Args& args) {
     ax.xlabel("evaluation").ylabel(std::string("objective (") + bench::objective_name(o.objective) + " + NEES penalty)").grid().log_y();
     fig.save_png(out.file("tune.png"));
   }
+  if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
 
   // The table.

@@ -57,6 +57,9 @@ int main(int argc, char** argv) {
   } catch (const JsonParseError& e) {
     std::cerr << "otsimu: error: " << e.what() << "\n";
     return cli::kExitUsage;
+  } catch (const OutputPathError& e) {
+    std::cerr << "otsimu: error: --out: " << e.what() << "\n";
+    return cli::kExitUsage;
   } catch (const cli::Interrupted&) {
     std::cerr << "otsimu: interrupted; the output folder was left as it was\n";
     return cli::kExitInterrupted;
