@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -57,6 +58,60 @@ fs::path existing_parent(const fs::path& out) {
   if (!fs::exists(st)) throw RenderError("cannot write clip " + quoted(out) + ": folder " + quoted(parent) + " does not exist");
   if (!fs::is_directory(st)) throw RenderError("cannot write clip " + quoted(out) + ": " + quoted(parent) + " is not a folder");
   return parent;
+}
+
+// What ffmpeg left, checked before it replaces anything: on disk (fsync reports a write the
+// kernel could not complete, e.g. a full file system) and a whole MP4, its top-level boxes
+// adding up to the file's size with ftyp, moov and mdat among them. ffmpeg can exit 0 with a
+// truncated file; this is what makes "wrote clip.mp4" true.
+void check_complete_mp4(const fs::path& file, const fs::path& target) {
+  const auto fail = [&](const std::string& why) {
+    throw RenderError("cannot write clip " + quoted(target) + ": ffmpeg exited 0 but " + why +
+                      " (file system full?); the previous file, if any, is left as it was");
+  };
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail("its output cannot be opened: " + std::string(std::strerror(errno)));
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    fail("its output could not be written to disk: " + std::string(std::strerror(e)));
+  }
+  const off_t size = ::lseek(fd, 0, SEEK_END);
+  bool ftyp = false, moov = false, mdat = false;
+  off_t at = 0;
+  std::string problem;
+  while (at < size) {
+    unsigned char h[16];
+    if (size - at < 8 || ::pread(fd, h, 8, at) != 8) {
+      problem = "a box header is cut at byte " + std::to_string(at);
+      break;
+    }
+    std::uint64_t box = (std::uint64_t{h[0]} << 24) | (std::uint64_t{h[1]} << 16) | (std::uint64_t{h[2]} << 8) | h[3];
+    const std::string type(reinterpret_cast<const char*>(h + 4), 4);
+    if (box == 1) {
+      if (size - at < 16 || ::pread(fd, h + 8, 8, at + 8) != 8) {
+        problem = "a box header is cut at byte " + std::to_string(at);
+        break;
+      }
+      box = 0;
+      for (int i = 8; i < 16; ++i) box = (box << 8) | h[i];
+    } else if (box == 0) {
+      box = static_cast<std::uint64_t>(size - at);
+    }
+    if (box < 8 || box > static_cast<std::uint64_t>(size - at)) {
+      problem = "box '" + type + "' at byte " + std::to_string(at) + " runs past the end of the file";
+      break;
+    }
+    ftyp = ftyp || (type == "ftyp" && at == 0);
+    moov = moov || type == "moov";
+    mdat = mdat || type == "mdat";
+    at += static_cast<off_t>(box);
+  }
+  ::close(fd);
+  if (!problem.empty()) fail("its output is truncated: " + problem);
+  if (!ftyp || !moov || !mdat)
+    fail("its output of " + std::to_string(size) + " bytes is not a whole MP4 (no " +
+         std::string(!ftyp ? "ftyp" : !moov ? "moov" : "mdat") + " box)");
 }
 
 // A hidden temporary file beside the target, renamed over it on commit, removed otherwise.
@@ -272,6 +327,7 @@ ClipResult render_clip(const sim::World& world, const std::vector<ClipFrame>& fr
     FfmpegMp4Writer encoder(*ffmpeg, file.path(), mp4);
     render_frames(world, frames, options, hooks, [&](std::size_t, const RgbImage& image) { encoder.write(image); });
     encoder.finish();
+    check_complete_mp4(file.path(), out);
     file.commit();
     result.format = ClipFormat::kMp4;
     result.path = out;
