@@ -164,7 +164,9 @@ void read_imu(const Rec& r, sensors::ImuParams& p) {
     if (!std::filesystem::is_regular_file(path)) r.fail_at("kalibr", "no such file: " + path.string());
     apply_kalibr_imu(load_kalibr_imu(path), p);
   }
-  p.rate_hz = r.get<double>("rate_hz", p.rate_hz, Range::positive());
+  Range rate = Range::between(0, kMaxImuRateHz);
+  rate.min_exclusive = true;
+  p.rate_hz = r.get<double>("rate_hz", p.rate_hz, rate);
   p.gyroscope_noise_density = r.get<double>("gyroscope_noise_density", p.gyroscope_noise_density, Range::at_least(0));
   p.gyroscope_random_walk = r.get<double>("gyroscope_random_walk", p.gyroscope_random_walk, Range::at_least(0));
   p.accelerometer_noise_density =
