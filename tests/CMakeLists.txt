@@ -120,6 +120,19 @@ if(TARGET otsimu)
       $<TARGET_FILE:otsimu> ${CMAKE_CURRENT_BINARY_DIR}/cli_sanity ${case})
     set_tests_properties(cli.replay_sanity_${case} PROPERTIES LABELS unit)
   endforeach()
+  # Hostile input (tests/cli/hostile.sh): exit 2 naming file and cause, fast, nothing written.
+  foreach(case alias_cycle_bench alias_cycle_simulate alias_cycle_calibration billion_laughs deep_nesting
+          scenario_dev_zero include_dev_zero include_passwd scenario_100mb second_document scenario_symlink_loop
+          imu_sparse_2gb imu_one_long_line ots_directory allan_sparse_2gb
+          accumulate_zero window_beyond_end filters_empty check_no_matching_scenario check_invalid_baseline
+          check_nothing_compared replay_no_overlap replay_one_ots_frame replay_short_imu replay_imu_gap pivot_identical_poses
+          accumulate_huge rest_huge window_huge imu_rate_huge name_slash name_dotdot name_not_utf8
+          out_is_file out_under_file out_empty out_dev_null sigpipe sighup stale_staging
+          allan_constant csv_bom csv_wide_line)
+    add_test(NAME cli.hostile_${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile.sh
+      $<TARGET_FILE:otsimu> ${CMAKE_CURRENT_BINARY_DIR}/cli_hostile ${case})
+    set_tests_properties(cli.hostile_${case} PROPERTIES LABELS unit TIMEOUT 120)
+  endforeach()
   # A real rig: BROAD (../shared/data/broad). A short cut end to end by default; the targets of the
   # README's section "A real rig: BROAD" on the three whole trials under the slow label.
   set(broad ${PROJECT_SOURCE_DIR}/../shared/data/broad)
@@ -143,6 +156,8 @@ if(TARGET otsimu)
   add_test(NAME cli.render_missing_ffmpeg COMMAND ${expect} 2 "ffmpeg '/no/such/ffmpeg' not found" ${out}_noffmpeg.mp4
     -- $<TARGET_FILE:otsimu> render ${table4} --from 5 --to 6 --format mp4 --ffmpeg /no/such/ffmpeg
     --out ${out}_noffmpeg.mp4)
+  add_test(NAME cli.render_truncated COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_truncated.sh $<TARGET_FILE:otsimu>
+    ${table4} ${CMAKE_CURRENT_BINARY_DIR}/cli_render_truncated)
   set_tests_properties(cli.render_clip cli.render_zero_size cli.render_unwritable cli.render_missing_ffmpeg
-    PROPERTIES LABELS render)
+    cli.render_truncated PROPERTIES LABELS render)
 endif()
