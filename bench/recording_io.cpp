@@ -218,6 +218,12 @@ class Bookkeeper {
         report_.data_rows > 0 ? static_cast<double>(bad) / static_cast<double>(report_.data_rows) : 0.0;
     if (report_.accepted_rows == 0 || fraction > options_.max_bad_fraction) {
       std::ostringstream msg;
+      if (report_.data_rows == 0) {
+        // "0 of 0 data rows are bad" said nothing: say what the file holds.
+        msg << report_.source << ": rejected: no data rows in " << report_.lines << " line(s)"
+            << (report_.lines == 0 ? " (an empty file)" : " (only a header, comments or rows of another sensor?)");
+        throw RecordingError(msg.str(), report_);
+      }
       msg << report_.source << ": rejected: " << bad << " of " << report_.data_rows
           << " data rows are bad";
       if (report_.data_rows > 0) {

@@ -220,7 +220,9 @@ TEST_CASE("recording: a file dominated by bad rows is rejected with its line num
   }
   SECTION("no data at all") {
     std::istringstream in("# only a comment\n\n");
-    CHECK_THROWS_WITH(read_pose_lines(in, "empty.txt"), Catch::Contains("no row accepted"));
+    CHECK_THROWS_WITH(read_pose_lines(in, "empty.txt"), Catch::Contains("empty.txt: rejected: no data rows in 2 line(s)"));
+    std::istringstream none("");
+    CHECK_THROWS_WITH(read_pose_lines(none, "none.txt"), Catch::Contains("no data rows in 0 line(s) (an empty file)"));
   }
   SECTION("a missing file") {
     CHECK_THROWS_WITH(read_pose_lines("/nonexistent/poses.txt"), Catch::Contains("cannot open"));
