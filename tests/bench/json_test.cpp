@@ -160,3 +160,16 @@ TEST_CASE("Parsed numbers: integers, doubles, negative zero", "[json]") {
   CHECK(j[6].as_double() == 0.0);  // underflow reads as zero
   CHECK(Json(1) == Json(1.0));
 }
+
+TEST_CASE("Strings that are not UTF-8 are written as valid UTF-8", "[json]") {
+  // Latin-1, a lone continuation byte, a cut sequence, an overlong and a surrogate: U+FFFD each.
+  CHECK(Json(std::string("a\xff" "b")).dump() == "\"a\\ufffdb\"");
+  CHECK(Json(std::string("\x80")).dump() == "\"\\ufffd\"");
+  CHECK(Json(std::string("\xc3")).dump() == "\"\\ufffd\"");
+  CHECK(Json(std::string("\xc0\xaf")).dump() == "\"\\ufffd\\ufffd\"");
+  CHECK(Json(std::string("\xed\xa0\x80")).dump() == "\"\\ufffd\\ufffd\\ufffd\"");
+  // Valid sequences of 2, 3 and 4 bytes stay as they are, and everything parses back.
+  const std::string ok = "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80";
+  CHECK(Json(ok).dump() == "\"" + ok + "\"");
+  CHECK(Json::parse(Json(std::string("x\xff")).dump()).as_string() == "x\xef\xbf\xbd");
+}
