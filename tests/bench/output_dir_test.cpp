@@ -2,6 +2,7 @@
 
 #include <stdlib.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -175,4 +176,51 @@ TEST_CASE("SIGINT sets the interrupted flag instead of killing the process", "[o
   request_interrupt();
   CHECK(interrupted());
   clear_interrupt();
+}
+
+TEST_CASE("SIGHUP and SIGPIPE set the interrupted flag too", "[output_dir]") {
+  clear_interrupt();
+  install_interrupt_handlers();
+  std::raise(SIGHUP);
+  CHECK(interrupt_signal() == SIGHUP);
+  clear_interrupt();
+  std::raise(SIGPIPE);
+  CHECK(interrupt_signal() == SIGPIPE);
+  clear_interrupt();
+  std::raise(SIGPIPE);  // not one-shot: a second closed-pipe write must not kill either
+  CHECK(interrupt_signal() == SIGPIPE);
+  clear_interrupt();
+}
+
+TEST_CASE("An unusable --out is an OutputPathError (bad input), found at construction", "[output_dir]") {
+  TempDir dir;
+  spit(dir.path / "file", "x");
+  CHECK_THROWS_AS(OutputDir(dir.path / "file"), OutputPathError);
+  CHECK_THROWS_AS(OutputDir(dir.path / "file" / "sub"), OutputPathError);
+  CHECK_THROWS_AS(OutputDir(""), OutputPathError);
+  CHECK_THROWS_AS(OutputDir("/dev/null"), OutputPathError);
+  CHECK(slurp(dir.path / "file") == "x");
+}
+
+TEST_CASE("Staging folders of processes that are gone are removed by the next run", "[output_dir]") {
+  TempDir dir;
+  // A pid that is surely gone: a child that has exited and been reaped.
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  REQUIRE(child > 0);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  const fs::path stale = dir.path / (".out.staging-" + std::to_string(child) + "-0");
+  const fs::path alive = dir.path / (".out.staging-" + std::to_string(::getppid()) + "-0");
+  const fs::path other = dir.path / (".other.staging-" + std::to_string(child) + "-0");
+  for (const fs::path& p : {stale, alive, other}) fs::create_directories(p / "plots");
+  {
+    OutputDir out(dir.path / "out");
+    spit(out.file("a.txt"), "a");
+    out.commit();
+  }
+  CHECK_FALSE(fs::exists(stale));
+  CHECK(fs::exists(alive));  // its process still runs
+  CHECK(fs::exists(other));  // another --out's
+  CHECK(slurp(dir.path / "out" / "a.txt") == "a");
 }
