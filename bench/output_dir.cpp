@@ -22,6 +22,14 @@ static_assert(std::atomic<int>::is_always_lock_free, "the signal flag must be lo
 
 void on_signal(int signal_number) { g_signal.store(signal_number); }
 
+// Signals the caller had ignored stay ignored (`nohup otsimu ...` must survive the terminal).
+bool was_ignored(int signal_number) {
+  struct sigaction old {};
+  return sigaction(signal_number, nullptr, &old) == 0 && old.sa_handler == SIG_IGN;
+}
+bool g_hup_ignored = false;
+bool g_pipe_ignored = false;
+
 void install_handlers_now() {
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -30,14 +38,15 @@ void install_handlers_now() {
   sa.sa_flags = SA_RESETHAND;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGHUP, &sa, nullptr);  // the terminal closed: stop as for Ctrl-C
+  // The terminal closed: stop as for Ctrl-C, unless SIGHUP was ignored when we started (nohup).
+  if (!g_hup_ignored) sigaction(SIGHUP, &sa, nullptr);
   // A closed stdout (`otsimu bench ... | head -c 10`): stop as for Ctrl-C, and keep the handler
   // (no SA_RESETHAND) so that the writes still to come fail with EPIPE instead of killing the
   // process before the staging folder is removed.
   struct sigaction pipe {};
   pipe.sa_handler = on_signal;
   sigemptyset(&pipe.sa_mask);
-  sigaction(SIGPIPE, &pipe, nullptr);
+  if (!g_pipe_ignored) sigaction(SIGPIPE, &pipe, nullptr);
 }
 
 // Staging folders of earlier runs killed outright (SIGKILL, power loss) for the same --out:
@@ -288,6 +297,10 @@ void write_text_file(const fs::path& path, std::string_view content) {
 }
 
 void install_interrupt_handlers() {
+  if (!g_handlers_installed.load()) {
+    g_hup_ignored = was_ignored(SIGHUP);
+    g_pipe_ignored = was_ignored(SIGPIPE);
+  }
   g_handlers_installed.store(true);
   install_handlers_now();
 }

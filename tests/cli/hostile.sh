@@ -177,6 +177,14 @@ case $case in
     [[ $code -eq 130 ]] || { echo "exit $code after SIGHUP, expected 130"; cat "$work/stderr"; exit 1; }
     if ls -A "$work" | grep -q staging; then echo "staging folder left:"; ls -A "$work"; exit 1; fi
     [[ ! -e "$out" ]] || { echo "--out was created"; exit 1; } ;;
+  sighup_ignored)
+    # Under nohup (SIGHUP ignored on entry) the run goes on and writes its results.
+    ( trap '' HUP; exec "$otsimu" bench "$data/replay_short.yaml" --runs 50 --no-plots --quiet --out "$out" >/dev/null 2>"$work/stderr" ) &
+    pid=$!
+    for _ in $(seq 1 600); do ls -A "$work" | grep -q staging && break; sleep 0.1; done
+    kill -HUP "$pid"; wait "$pid"; code=$?
+    [[ $code -eq 0 ]] || { echo "exit $code with SIGHUP ignored, expected 0"; cat "$work/stderr"; exit 1; }
+    [[ -f "$out/summary.json" ]] || { echo "no summary.json"; exit 1; } ;;
   stale_staging)
     sleep 0 & dead=$!; wait "$dead"
     mkdir -p "$work/.out.staging-$dead-0/plots"
