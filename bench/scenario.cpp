@@ -432,6 +432,12 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
     cal.poses = c.get<int>("poses", 60, Range::between(1, 10000));
     cal.settle_s = c.get<double>("settle_s", 1.0, Range::between(0.1, 60));
     cal.record_s = c.get<double>("record_s", 2.0, Range::between(0.1, 60));
+    // The static pose sequence is simulated at the IMU rate like the tracking run: the same limit.
+    const double sequence_s = cal.poses * (cal.settle_s + cal.record_s);
+    const bool simulated = s.experiment == Experiment::kCalibration || cal.source == CalibrationSpec::Source::kEstimated;
+    if (simulated && sequence_s > kMaxRunS)
+      c.fail_at("poses", "the pose sequence (poses x (settle_s + record_s) = " + std::to_string(sequence_s) +
+                             " s) is longer than the " + std::to_string(static_cast<int>(kMaxRunS)) + " s limit");
   }
   if (s.experiment == Experiment::kTracking) read_filters(r, s);
   read_top_level_tuning(r, s);

@@ -126,7 +126,7 @@ if(TARGET otsimu)
           imu_sparse_2gb imu_one_long_line ots_directory allan_sparse_2gb
           accumulate_zero window_beyond_end filters_empty check_no_matching_scenario check_invalid_baseline
           check_nothing_compared replay_no_overlap replay_one_ots_frame replay_short_imu replay_imu_gap pivot_identical_poses
-          accumulate_huge rest_huge window_huge imu_rate_huge name_slash name_dotdot name_not_utf8
+          accumulate_huge rest_huge window_huge calibration_poses_huge imu_rate_huge name_slash name_dotdot name_not_utf8
           out_is_file out_under_file out_empty out_dev_null sigpipe sighup sighup_ignored stale_staging
           allan_constant csv_bom csv_wide_line)
     add_test(NAME cli.hostile_${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile.sh

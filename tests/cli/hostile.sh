@@ -138,6 +138,9 @@ case $case in
   window_huge)
     scenario s 's/  window_s: 4/  window_s: 1e9/'
     run 2 "s.yaml:[0-9]+:[0-9]+: occlusion.window_s: " simulate "$work/s.yaml" --out "$out" ;;
+  calibration_poses_huge)
+    scenario s 's/^  source: truth/  source: estimated\n  poses: 10000\n  record_s: 60/'
+    run 2 "s.yaml:[0-9]+:[0-9]+: calibration.poses: the pose sequence .* is longer than the 1000 s limit" bench "$work/s.yaml" --out "$out" ;;
   imu_rate_huge)
     scenario s 's/^imu:/imu:\n  rate_hz: 1e9/'
     run 2 "s.yaml:[0-9]+:[0-9]+: imu.rate_hz: expected a number in \\(0, 10000\\]" bench "$work/s.yaml" --out "$out" ;;
