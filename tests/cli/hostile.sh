@@ -1,16 +1,20 @@
 #!/usr/bin/env bash
 # Hostile input: every case must end fast with exit 2 naming the file and the cause, nothing
-# written to --out, no crash and no runaway memory (each run is capped at 4 GB of address space
-# and 60 s). Usage: hostile.sh OTSIMU WORK CASE
+# written to --out, no crash and no runaway memory (each run is capped at 4 GB of address space,
+# except under AddressSanitizer, and 60 s). Usage: hostile.sh OTSIMU WORK CASE
 set -u
 otsimu=$1 work=$2/$3 case=$3
 data=$(cd "$(dirname "$0")/data" && pwd)
 rm -rf "$work"; mkdir -p "$work"
 out=$work/out
+# AddressSanitizer reserves terabytes of address space for its shadow memory: under it the
+# address-space cap would stop the program before main, so it is left to the sanitizer there.
+cap_kb=4000000
+if [[ -n ${ASAN_OPTIONS:-} ]] || grep -qa __asan_init "$otsimu"; then cap_kb=unlimited; fi
 # run CODE REGEX COMMAND... : exit code, a stderr line matching REGEX, --out not created.
 run() {
   local want=$1 re=$2; shift 2
-  ( ulimit -v 4000000; timeout 60 "$otsimu" "$@" >"$work/stdout" 2>"$work/stderr" )
+  ( ulimit -v "$cap_kb"; timeout 60 "$otsimu" "$@" >"$work/stdout" 2>"$work/stderr" )
   code=$?
   if [[ $code -ne $want ]]; then echo "exit $code, expected $want"; head -c 2000 "$work/stderr"; exit 1; fi
   if [[ -n "$re" ]] && ! grep -Eq -- "$re" "$work/stderr"; then echo "stderr does not match /$re/:"; head -c 2000 "$work/stderr"; exit 1; fi
