@@ -51,6 +51,17 @@ std::string lpad(const std::string& s, std::size_t w) { return s.size() >= w ? s
 
 }  // namespace
 
+TrackingVariantResult tracking_variant_result(const Scenario& s, const VariantSetup& setup, MonteCarloResult mc) {
+  TrackingVariantResult v;
+  v.scenario = s;
+  v.mc = std::move(mc);
+  v.floor_deg_s = bias_floor_deg_s(s, setup, s.occlusion.accumulate_s);
+  v.physics_s = setup.physics_s;
+  v.ots_cov_theta_O = setup.ots_cov_theta_O;
+  v.stage_axis_O = setup.tracking.rig.stage_axis_O;
+  return v;
+}
+
 Json tracking_variant_json(const TrackingVariantResult& v) {
   const Scenario& s = v.scenario;
   const MonteCarloResult& mc = v.mc;

@@ -25,6 +25,10 @@ struct TrackingVariantResult {
   std::vector<std::pair<double, double>> occlusions_s;
 };
 
+// A finished Monte Carlo of one variant with what its reports need from the setup (the bias
+// floor after the accumulation time, physics time, predicted OTS noise, stage axis).
+TrackingVariantResult tracking_variant_result(const Scenario& s, const VariantSetup& setup, MonteCarloResult mc);
+
 // summary.json's entry for a variant: label, swept values, per filter divergence_rate_deg_s
 // {mean, rms, median, p95}, predicted_divergence_rate_deg_s, tip_error_mm {mean, p95},
 // rms_visible_deg, nees, nis, and the paper's value.

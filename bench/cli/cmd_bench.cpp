@@ -111,14 +111,8 @@ int run_bench(const Args& args) {
         mo.threads = threads;
         mo.progress = [&](int d, int n) { (void)n; progress.update(d); };
         mo.stop = [] { return interrupted(); };
-        bench::TrackingVariantResult v;
-        v.scenario = s;
-        v.mc = bench::run_monte_carlo(s, setup, mo);
+        bench::TrackingVariantResult v = bench::tracking_variant_result(s, setup, bench::run_monte_carlo(s, setup, mo));
         if (v.mc.interrupted) throw Interrupted{};
-        v.floor_deg_s = bench::bias_floor_deg_s(s, setup, s.occlusion.accumulate_s);
-        v.physics_s = setup.physics_s;
-        v.ots_cov_theta_O = setup.ots_cov_theta_O;
-        v.stage_axis_O = setup.tracking.rig.stage_axis_O;
         char tail[96];
         std::snprintf(tail, sizeof tail, " in %.2f s (physics %.2f s)", v.mc.wall_s, v.physics_s);
         progress.finish(tail);

@@ -10,6 +10,7 @@
 #include "bench/json.hpp"
 #include "bench/output_dir.hpp"
 #include "bench/hdf5_recording.hpp"
+#include "fusion/calibration/static_detection.hpp"
 #include "bench/replay.hpp"
 #include "bench/report.hpp"
 #include "fusion/filters/filters.hpp"
@@ -295,8 +296,7 @@ int run_replay(const Args& args) {
     std::vector<Vec3> rest_rates;
     for (const ImuSample& x : rec.stream.imu)
       if (x.imu == ImuId::I2 && x.t_ns <= rest_end) rest_rates.push_back(x.gyro_rad_s);
-    Vec3 bias = Vec3::Zero();
-    for (const Vec3& w : rest_rates) bias += w / static_cast<double>(rest_rates.size());
+    const Vec3 bias = rest_rates.size() >= 2 ? calib::gyro_bias_at_rest(rest_rates).bias : Vec3::Zero();
     const std::vector<bench::Span> movement =
         rec.movement.empty() ? bench::movement_from_gyro(rec.stream, bias) : rec.movement;
     movement_source = rec.movement.empty() ? "gyro rate above 0.1 rad/s" : "the recording's movement column";

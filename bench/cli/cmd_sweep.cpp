@@ -100,12 +100,8 @@ std::vector<bench::PartVariant> compute_shard(const Job& job, bench::ShardSpec s
     bench::PartVariant pv;
     pv.variant = v;
     bench::TrackingVariantResult& r = pv.result;
-    r.mc = bench::run_monte_carlo(s, setup, mo);
+    r = bench::tracking_variant_result(s, setup, bench::run_monte_carlo(s, setup, mo));
     if (r.mc.interrupted) throw Interrupted{};
-    r.floor_deg_s = bench::bias_floor_deg_s(s, setup, s.occlusion.accumulate_s);
-    r.physics_s = setup.physics_s;
-    r.ots_cov_theta_O = setup.ots_cov_theta_O;
-    r.stage_axis_O = setup.tracking.rig.stage_axis_O;
     char tail[96];
     std::snprintf(tail, sizeof tail, " in %.2f s (physics %.2f s)", r.mc.wall_s, r.physics_s);
     progress.finish(tail);
