@@ -133,7 +133,6 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
     Json k = Json::object();
     k["calibration"] = s.effective.at("calibration");
     k["ots"] = s.effective.at("ots");
-    k["settle_s"] = s.settle_s;
     key = k.dump(0);
   }
   if (need_calibration && previous && previous->calibration && previous->calibration_key == key) {
@@ -148,15 +147,12 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
     setup.calibration_sequence = sim::CalibrationSequence(co);
     const OtsPlacement& place = s.ots.calibration_placement ? *s.ots.calibration_placement : s.ots.placement;
     const sim::OtsPose nominal = sim::look_at(place.position_m, place.look_at_m);
-    sim::TruthRecordOptions oc;
-    oc.duration_ns = setup.calibration_sequence.duration_ns();
-    oc.warmup_ns = s_to_ns(s.settle_s);
+    sim::StaticPoseOptions oc;
     oc.ots = nominal;
     oc.ots_changes = setup.calibration_sequence.ots_schedule(nominal, place.look_at_m);
     oc.line_of_sight = true;  // poses facing away must not give OTS frames
-    oc.line_of_sight_period_ns = 10'000'000;  // the poses are static: 100 Hz is plenty
-    setup.calibration = std::make_shared<const TruthTrajectory>(
-        sim::record_truth(testbed, setup.calibration_sequence.trajectory(), oc));
+    setup.calibration = std::make_shared<const StaticTruth>(
+        sim::record_static_poses(testbed, setup.calibration_sequence, oc));
     setup.calibration_key = key;
   }
   setup.physics_s = seconds_since(t0);
@@ -293,9 +289,7 @@ CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& s
       gm = std::max(gm, 2.0 * std::pow(p.accel.bias_instability_sigma[i], 2) / p.accel.bias_instability_tau_s[i]);
     return p.accelerometer_random_walk * p.accelerometer_random_walk + gm;
   };
-  const double T_cal = setup.calibration->samples.empty()
-                           ? 0.0
-                           : ns_to_s(setup.calibration->samples.back().t_ns - setup.calibration->samples.front().t_ns);
+  const double T_cal = ns_to_s(setup.calibration->duration_ns);
   const double horizon_s = T_cal / 3.0 + ns_to_s(setup.occlusion_start_ns);
   const Mat3 cb1 = out.ellipsoid_I1 ? out.ellipsoid_I1->cov_bias : out.sphere_I1.cov_bias;
   const Mat3 cb2 = out.ellipsoid_I2 ? out.ellipsoid_I2->cov_bias : out.sphere_I2.cov_bias;

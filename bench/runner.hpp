@@ -28,9 +28,10 @@ namespace otsimu::bench {
 struct VariantSetup {
   TruthTrajectory tracking;            // t = 0 is the start of the start-up rest
   sim::TruthRecordOptions tracking_options;  // the scene it was recorded in (OTS pose, hand)
-  // Empty when calibration.source is truth (tracking runs). Shared between the variants of a file
-  // whose calibration settings are equal: the sequence is the same physics.
-  std::shared_ptr<const TruthTrajectory> calibration;
+  // The calibration sequence's static poses, one settled truth sample each. Empty when
+  // calibration.source is truth (tracking runs). Shared between the variants of a file whose
+  // calibration settings are equal: the sequence is the same physics.
+  std::shared_ptr<const StaticTruth> calibration;
   std::string calibration_key;         // the settings the calibration truth was made from
   sim::CalibrationSequence calibration_sequence;
   sensors::SensorSuiteParams tracking_sensors;

@@ -115,11 +115,136 @@ TruthTrajectory record_truth(Testbed& testbed, const StageTrajectory& trajectory
   return truth;
 }
 
+namespace {
+
+// Reads one truth sample out of the World around a physics step: the kinematics, velocities and
+// qacc of t_k that mj_step computes before it integrates. One home for the read-out that both the
+// dense recorder and the static poses use.
+class StepSampler {
+ public:
+  StepSampler(Testbed& testbed, bool mujoco_sensors)
+      : tb_(testbed), m_(testbed.world().mutable_model()), d_(testbed.world().mutable_data()),
+        id_(testbed.ids()), chain1_(make_chain(m_, id_.imu1, testbed.world().name())),
+        chain2_(make_chain(m_, id_.imu2, testbed.world().name())), mujoco_sensors_(mujoco_sensors),
+        qvel_before_(static_cast<std::size_t>(m_->nv)) {
+    // Bodies whose cacc the specific force needs: both chains up to the world, parents first.
+    for (const int site_body : {chain1_.body, chain2_.body}) {
+      for (int b = site_body; b > 0; b = m_->body_parentid[b]) acc_bodies_.push_back(b);
+    }
+    std::sort(acc_bodies_.begin(), acc_bodies_.end());
+    acc_bodies_.erase(std::unique(acc_bodies_.begin(), acc_bodies_.end()), acc_bodies_.end());
+    gravity_on_ = (m_->opt.disableflags & mjDSBL_GRAVITY) == 0;
+  }
+
+  // Steps the world once and fills `s` with the state of the instant before the step (t_ns).
+  void step_and_sample(TimeNs t_ns, TruthSample& s) {
+    std::copy(d_->qvel, d_->qvel + m_->nv, qvel_before_.begin());
+    const double stage_angle = d_->qpos[id_.qpos[0]];
+    tb_.world().step();  // kinematics, velocities and qacc of t_k; qpos and qvel now at t_k+1
+    s.t_ns = t_ns;
+    s.stage_angle_rad = stage_angle;
+    const Quat q_WO = so3::quat_from_wxyz(d_->xquat + 4 * id_.ots_body);
+    const Quat q_OW = q_WO.conjugate();
+    const Mat3 R_OW = mat3(d_->xmat + 9 * id_.ots_body).transpose();
+    const Vec3 p_WO_W = vec3(d_->xpos + 3 * id_.ots_body);
+    s.q_OM = (q_OW * so3::quat_from_wxyz(d_->xquat + 4 * id_.marker_body)).normalized();
+    s.p_OM_O = R_OW * (vec3(d_->xpos + 3 * id_.marker_body) - p_WO_W);
+    s.p_OT_O = R_OW * (vec3(d_->site_xpos + 3 * id_.tip) - p_WO_W);
+    auto site_quat_O = [&](const ImuChain& c) {
+      return (q_OW * so3::quat_from_wxyz(d_->xquat + 4 * c.body) * so3::quat_from_wxyz(m_->site_quat + 4 * c.site))
+          .normalized();
+    };
+    s.q_OI1 = site_quat_O(chain1_);
+    s.q_OI2 = site_quat_O(chain2_);
+    if (mujoco_sensors_) {
+      s.f_I1_I1 = vec3(d_->sensordata + id_.imu1_accel_adr);
+      s.f_I2_I2 = vec3(d_->sensordata + id_.imu2_accel_adr);
+      s.omega_I1_I1 = vec3(d_->sensordata + id_.imu1_gyro_adr);
+      s.omega_I2_I2 = vec3(d_->sensordata + id_.imu2_gyro_adr);
+      return;
+    }
+    // cacc = cacc_parent + cdof_dot qvel + cdof qacc with the world at -gravity: the forward
+    // pass of mj_rnePostConstraint (engine_core_smooth.c), for the bodies above the IMUs only.
+    for (int i = 0; i < 6; ++i) d_->cacc[i] = 0.0;
+    if (gravity_on_) {
+      for (int i = 0; i < 3; ++i) d_->cacc[3 + i] = -m_->opt.gravity[i];
+    }
+    for (const int b : acc_bodies_) {
+      double* acc = d_->cacc + 6 * b;
+      const double* parent = d_->cacc + 6 * m_->body_parentid[b];
+      for (int i = 0; i < 6; ++i) acc[i] = parent[i];
+      for (int v = m_->body_dofadr[b]; v < m_->body_dofadr[b] + m_->body_dofnum[b]; ++v) {
+        const double qv = qvel_before_[static_cast<std::size_t>(v)];
+        const double qa = d_->qacc[v];
+        for (int i = 0; i < 6; ++i) acc[i] += d_->cdof_dot[6 * v + i] * qv + d_->cdof[6 * v + i] * qa;
+      }
+    }
+    s.f_I1_I1 = specific_force(chain1_);
+    s.f_I2_I2 = specific_force(chain2_);
+    s.omega_I1_I1 = omega(chain1_);
+    s.omega_I2_I2 = omega(chain2_);
+  }
+
+ private:
+  Vec3 specific_force(const ImuChain& c) const {
+    double res[6];
+    mj_objectAcceleration(m_, d_, mjOBJ_SITE, c.site, res, 1);
+    return Vec3(res[3], res[4], res[5]);
+  }
+  Vec3 omega(const ImuChain& c) const {
+    Vec3 w_W = Vec3::Zero();
+    for (const int j : c.hinges) {
+      const int v = m_->jnt_dofadr[j];
+      w_W += vec3(d_->xaxis + 3 * j) * (0.5 * (qvel_before_[static_cast<std::size_t>(v)] + d_->qvel[v]));
+    }
+    return Vec3(mat3(d_->site_xmat + 9 * c.site).transpose() * w_W);
+  }
+
+  Testbed& tb_;
+  mjModel* m_;
+  mjData* d_;
+  const Testbed::Ids& id_;
+  ImuChain chain1_, chain2_;
+  bool mujoco_sensors_;
+  std::vector<double> qvel_before_;
+  std::vector<int> acc_bodies_;
+  bool gravity_on_ = true;
+};
+
+// The rig as the truth reports it: the testbed's geometry, with the O-frame directions of the OTS
+// pose at t = 0 (not of a later change).
+RigGeometry rig_at_start(const Testbed& testbed, const OtsPose& pose_at_0) {
+  const World& world = testbed.world();
+  RigGeometry rig = testbed.rig_geometry();
+  const Mat3 R_OW0 = pose_at_0.q_WO.toRotationMatrix().transpose();
+  const Vec3 g = vec3(world.model()->opt.gravity);
+  rig.stage_axis_O = (R_OW0 * vec3(world.data()->xaxis + 3 * testbed.ids().joint[0])).normalized();
+  if (g.norm() > 0) rig.gravity_dir_O = R_OW0 * g.normalized();
+  return rig;
+}
+
+OtsPose ots_pose_at(const std::optional<OtsPose>& initial, const std::vector<OtsPoseChange>& changes, TimeNs t,
+                    const Testbed& testbed) {
+  OtsPose at = initial ? *initial : testbed.model_ots_pose();
+  for (const OtsPoseChange& c : changes) {
+    if (c.t_ns <= t) at = c.pose;
+  }
+  return at;
+}
+
+std::string when(TimeNs t_ns, bool warmup) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "record_truth: physics failed at recording time t = %.6f s%s: ", ns_to_s(t_ns),
+                warmup ? " (warm-up)" : "");
+  return buf;
+}
+
+}  // namespace
+
 void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const TruthRecordOptions& options,
                   TruthTrajectory& truth) {
   options.validate();
   World& world = testbed.world();
-  const Testbed::Ids& id = testbed.ids();
   const TimeNs dt = world.timestep_ns();
   const std::int64_t n_samples = options.duration_ns / dt + 1;
   const std::int64_t n_warmup = options.warmup_ns / dt;
@@ -132,18 +257,7 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
 
   world.reset();
   mjModel* m = world.mutable_model();
-  mjData* d = world.mutable_data();
-  const ImuChain chain1 = make_chain(m, id.imu1, world.name());
-  const ImuChain chain2 = make_chain(m, id.imu2, world.name());
-  // Bodies whose cacc the specific force needs: both chains up to the world, parents first.
-  std::vector<int> acc_bodies;
-  for (const int site_body : {chain1.body, chain2.body}) {
-    for (int b = site_body; b > 0; b = m->body_parentid[b]) acc_bodies.push_back(b);
-  }
-  std::sort(acc_bodies.begin(), acc_bodies.end());
-  acc_bodies.erase(std::unique(acc_bodies.begin(), acc_bodies.end()), acc_bodies.end());
-  const bool gravity_on = (m->opt.disableflags & mjDSBL_GRAVITY) == 0;
-
+  StepSampler sampler(testbed, options.mujoco_sensors);
   std::optional<DisableFlagsGuard> sensors_off;
   if (!options.mujoco_sensors) sensors_off.emplace(m, mjDSBL_SENSOR);
 
@@ -166,8 +280,6 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
   truth.samples.clear();
   truth.dt_ns = dt;
   truth.samples.reserve(static_cast<std::size_t>(n_samples));
-  std::vector<double> qvel_before(static_cast<std::size_t>(m->nv));
-  const int stage_qpos = id.qpos[0];
 
   std::int64_t k = -n_warmup;
   try {
@@ -180,89 +292,91 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
         world.step();
         continue;
       }
-      std::copy(d->qvel, d->qvel + m->nv, qvel_before.begin());
-      const double stage_angle = d->qpos[stage_qpos];
-      world.step();  // kinematics, velocities and qacc of t_k; qpos and qvel now at t_k+1
-
       TruthSample& s = truth.samples.emplace_back();
-      s.t_ns = t;
-      s.stage_angle_rad = stage_angle;
-      const Quat q_WO = so3::quat_from_wxyz(d->xquat + 4 * id.ots_body);
-      const Quat q_OW = q_WO.conjugate();
-      const Mat3 R_OW = mat3(d->xmat + 9 * id.ots_body).transpose();
-      const Vec3 p_WO_W = vec3(d->xpos + 3 * id.ots_body);
-      s.q_OM = (q_OW * so3::quat_from_wxyz(d->xquat + 4 * id.marker_body)).normalized();
-      s.p_OM_O = R_OW * (vec3(d->xpos + 3 * id.marker_body) - p_WO_W);
-      s.p_OT_O = R_OW * (vec3(d->site_xpos + 3 * id.tip) - p_WO_W);
-      auto site_quat_O = [&](const ImuChain& c) {
-        return (q_OW * so3::quat_from_wxyz(d->xquat + 4 * c.body) * so3::quat_from_wxyz(m->site_quat + 4 * c.site))
-            .normalized();
-      };
-      s.q_OI1 = site_quat_O(chain1);
-      s.q_OI2 = site_quat_O(chain2);
-
-      if (options.mujoco_sensors) {
-        s.f_I1_I1 = vec3(d->sensordata + id.imu1_accel_adr);
-        s.f_I2_I2 = vec3(d->sensordata + id.imu2_accel_adr);
-        s.omega_I1_I1 = vec3(d->sensordata + id.imu1_gyro_adr);
-        s.omega_I2_I2 = vec3(d->sensordata + id.imu2_gyro_adr);
-      } else {
-        // cacc = cacc_parent + cdof_dot qvel + cdof qacc with the world at -gravity: the forward
-        // pass of mj_rnePostConstraint (engine_core_smooth.c), for the bodies above the IMUs only.
-        for (int i = 0; i < 6; ++i) d->cacc[i] = 0.0;
-        if (gravity_on) {
-          for (int i = 0; i < 3; ++i) d->cacc[3 + i] = -m->opt.gravity[i];
-        }
-        for (const int b : acc_bodies) {
-          double* acc = d->cacc + 6 * b;
-          const double* parent = d->cacc + 6 * m->body_parentid[b];
-          for (int i = 0; i < 6; ++i) acc[i] = parent[i];
-          for (int v = m->body_dofadr[b]; v < m->body_dofadr[b] + m->body_dofnum[b]; ++v) {
-            const double qv = qvel_before[static_cast<std::size_t>(v)];
-            const double qa = d->qacc[v];
-            for (int i = 0; i < 6; ++i) acc[i] += d->cdof_dot[6 * v + i] * qv + d->cdof[6 * v + i] * qa;
-          }
-        }
-        auto specific_force = [&](const ImuChain& c) {
-          double res[6];
-          mj_objectAcceleration(m, d, mjOBJ_SITE, c.site, res, 1);
-          return Vec3(res[3], res[4], res[5]);
-        };
-        auto omega = [&](const ImuChain& c) {
-          Vec3 w_W = Vec3::Zero();
-          for (const int j : c.hinges) {
-            const int v = m->jnt_dofadr[j];
-            w_W += vec3(d->xaxis + 3 * j) * (0.5 * (qvel_before[static_cast<std::size_t>(v)] + d->qvel[v]));
-          }
-          return Vec3(mat3(d->site_xmat + 9 * c.site).transpose() * w_W);
-        };
-        s.f_I1_I1 = specific_force(chain1);
-        s.f_I2_I2 = specific_force(chain2);
-        s.omega_I1_I1 = omega(chain1);
-        s.omega_I2_I2 = omega(chain2);
-      }
+      sampler.step_and_sample(t, s);
       if (options.line_of_sight && k % los_every == 0) los_mask = testbed.line_of_sight_mask();
       s.sphere_visible_mask = los_mask;
     }
   } catch (const MujocoError& e) {
     // The World counts time from its reset; say where this was on the recording's clock too.
-    char when[96];
-    std::snprintf(when, sizeof when, "record_truth: physics failed at recording time t = %.6f s%s: ",
-                  ns_to_s(k * dt), k < 0 ? " (warm-up)" : "");
-    throw MujocoError(when + std::string(e.what()));
+    throw MujocoError(when(k * dt, k < 0) + std::string(e.what()));
   }
-  truth.rig = testbed.rig_geometry();
-  // The rig's O-frame directions belong to the OTS pose at t = 0, not to a later change.
-  {
-    OtsPose at0 = options.ots ? *options.ots : testbed.model_ots_pose();
-    for (const OtsPoseChange& c : options.ots_changes) {
-      if (c.t_ns <= 0) at0 = c.pose;
+  truth.rig = rig_at_start(testbed, ots_pose_at(options.ots, options.ots_changes, 0, testbed));
+}
+
+void StaticPoseOptions::validate() const {
+  if (!(max_settle_s > 0) || !std::isfinite(max_settle_s)) {
+    throw std::invalid_argument("StaticPoseOptions: max_settle_s must be finite and > 0; got " + std::to_string(max_settle_s));
+  }
+  if (!(still_rad_s > 0) || !std::isfinite(still_rad_s)) {
+    throw std::invalid_argument("StaticPoseOptions: still_rad_s must be finite and > 0; got " + std::to_string(still_rad_s));
+  }
+  if (ots) {
+    const std::string why = pose_problem(*ots);
+    if (!why.empty()) throw std::invalid_argument("StaticPoseOptions: ots: " + why);
+  }
+  for (std::size_t i = 0; i < ots_changes.size(); ++i) {
+    const std::string why = pose_problem(ots_changes[i].pose);
+    if (!why.empty()) throw std::invalid_argument("StaticPoseOptions: ots_changes[" + std::to_string(i) + "]: " + why);
+  }
+}
+
+StaticTruth record_static_poses(Testbed& testbed, const CalibrationSequence& sequence, const StaticPoseOptions& options) {
+  options.validate();
+  World& world = testbed.world();
+  const TimeNs dt = world.timestep_ns();
+  world.reset();
+  mjModel* m = world.mutable_model();
+  const mjData* d = world.data();
+  StepSampler sampler(testbed, false);
+  DisableFlagsGuard sensors_off(m, mjDSBL_SENSOR);
+  const Vec3 park = testbed.hand_park_position_W();
+
+  StaticTruth out;
+  out.duration_ns = sequence.duration_ns();
+  out.poses.reserve(sequence.poses().size());
+  for (const CalibrationPose& p : sequence.poses()) {
+    testbed.set_ots_pose(ots_pose_at(options.ots, options.ots_changes, p.move_start_ns, testbed));
+    testbed.set_hand_position(park);
+    // Start at the commanded angles at rest; the servos then sag under gravity to their
+    // equilibrium. Step until the joints are still, within the time the sequence gives the pose
+    // before it records (move + settle).
+    testbed.set_joint_state(p.reference);
+    testbed.set_reference(p.reference);
+    world.forward();
+    const std::int64_t max_steps =
+        std::max<std::int64_t>(1, std::min(p.record_start_ns - p.move_start_ns, s_to_ns(options.max_settle_s)) / dt);
+    std::int64_t steps = 0;
+    auto max_rate = [&] {
+      double r = 0.0;
+      for (int v = 0; v < m->nv; ++v) r = std::max(r, std::abs(d->qvel[v]));
+      return r;
+    };
+    try {
+      // At least 10 ms: a start at rest is still for the first step whatever the sag.
+      while (steps < max_steps && (steps < 10 || max_rate() > options.still_rad_s)) {
+        world.step();
+        ++steps;
+      }
+      if (max_rate() > options.still_rad_s) {
+        throw std::runtime_error("calibration pose " + std::to_string(p.index) + " is not still after " +
+                                 std::to_string(ns_to_s(steps * dt)) + " s of settling (joint rate " +
+                                 std::to_string(max_rate()) + " rad/s > " + std::to_string(options.still_rad_s) +
+                                 "); give the poses more settle_s");
+      }
+      StaticPoseTruth& pose = out.poses.emplace_back();
+      pose.start_ns = p.record_start_ns;
+      pose.end_ns = p.record_end_ns;
+      sampler.step_and_sample(p.record_start_ns, pose.sample);
+      pose.sample.sphere_visible_mask = options.line_of_sight ? testbed.line_of_sight_mask() : std::uint8_t{0xF};
+      pose.settle_steps = steps;
+    } catch (const MujocoError& e) {
+      throw MujocoError("record_static_poses: physics failed settling calibration pose " + std::to_string(p.index) + ": " +
+                        e.what());
     }
-    const Mat3 R_OW0 = at0.q_WO.toRotationMatrix().transpose();
-    const Vec3 g = vec3(m->opt.gravity);
-    truth.rig.stage_axis_O = (R_OW0 * vec3(d->xaxis + 3 * id.joint[0])).normalized();
-    if (g.norm() > 0) truth.rig.gravity_dir_O = R_OW0 * g.normalized();
   }
+  out.rig = rig_at_start(testbed, ots_pose_at(options.ots, options.ots_changes, 0, testbed));
+  return out;
 }
 
 }  // namespace otsimu::sim

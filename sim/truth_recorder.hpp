@@ -71,6 +71,25 @@ TruthTrajectory record_truth(World& world, const StageTrajectory& trajectory, co
 void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const TruthRecordOptions& options,
                   TruthTrajectory& out);
 
+// A calibration sequence's static poses without their moves and holds: each pose starts at its
+// commanded angles at rest, the servos settle under gravity (until every joint rate is below
+// still_rad_s, within the pose's move + settle time and max_settle_s), and one step then gives
+// the pose's truth, held over its recording interval. Reset first; the hand stays parked. This
+// replaces (move_s + settle_s + record_s) of 1 kHz dynamics per pose by the few tens of
+// milliseconds the servos need (tests/sim/truth_recorder_test.cpp compares the two).
+struct StaticPoseOptions {
+  std::optional<OtsPose> ots;              // OTS pose before the first change (default: the model's)
+  std::vector<OtsPoseChange> ots_changes;  // e.g. CalibrationSequence::ots_schedule()
+  bool line_of_sight = true;               // sphere_visible_mask per pose (else 0xF)
+  double max_settle_s = 2.0;               // never step one pose longer than this
+  double still_rad_s = 1e-7;               // "at rest": far below any gyro's noise in one sample
+
+  void validate() const;
+};
+// Throws std::invalid_argument for bad options, std::runtime_error for a pose that does not come
+// to rest, MujocoError when the physics fails (naming the pose).
+StaticTruth record_static_poses(Testbed& testbed, const CalibrationSequence& sequence, const StaticPoseOptions& options);
+
 // The hand position at t_ns for a waypoint list (empty: `park`).
 Vec3 hand_position_at(const std::vector<HandWaypoint>& waypoints, TimeNs t_ns, const Vec3& park);
 

@@ -165,6 +165,8 @@ ImuModel::ImuModel(const ImuParams& params, ImuId id, Rng rng)
     throw std::invalid_argument("ImuModel: rate_hz = " + num(params_.rate_hz) + " gives a sampling period below 1 ns");
   }
   dt_s_ = ns_to_s(period_ns_);
+  gyro_step_ = BiasStep::over(params_.gyroscope_random_walk, params_.gyro, dt_s_);
+  accel_step_ = BiasStep::over(params_.accelerometer_random_walk, params_.accel, dt_s_);
 
   // Turn-on draws, in a fixed order from their own stream.
   Rng draw = rng_.child("turn_on");
@@ -200,20 +202,6 @@ void ImuModel::reset() {
 
 namespace {
 
-// One step of the bias random walk and the Gauss-Markov bias instability:
-//   rw += K sqrt(dt) w,   gm = phi gm + sigma sqrt(1 - phi^2) w,   phi = exp(-dt / tau).
-// Always draws six normals so that the stream stays aligned whatever the parameters.
-void propagate_bias(double random_walk, const TriadErrors& e, double dt, Vec3& rw, Vec3& gm, Rng& rng) {
-  const double rw_step = random_walk * std::sqrt(dt);
-  for (int i = 0; i < 3; ++i) {
-    const double w_rw = rng.normal();
-    const double w_gm = rng.normal();
-    rw[i] += rw_step * w_rw;
-    const double phi = std::exp(-dt / e.bias_instability_tau_s[i]);
-    gm[i] = phi * gm[i] + e.bias_instability_sigma[i] * std::sqrt(std::max(0.0, 1.0 - phi * phi)) * w_gm;
-  }
-}
-
 double quantise_saturate(double y, const TriadErrors& e) {
   y = std::clamp(y, -e.range, e.range);
   if (e.quantisation > 0.0) {
@@ -227,6 +215,36 @@ double quantise_saturate(double y, const TriadErrors& e) {
 
 }  // namespace
 
+// One step of the bias random walk and the Gauss-Markov bias instability over dt:
+//   rw += K sqrt(dt) w,   gm = phi gm + sigma sqrt(1 - phi^2) w,   phi = exp(-dt / tau).
+// Exact for any dt (both are linear Gaussian processes), so m intervals are one step of m dt.
+ImuModel::BiasStep ImuModel::BiasStep::over(double random_walk, const TriadErrors& e, double dt_s) {
+  BiasStep b;
+  b.rw_sigma = random_walk * std::sqrt(dt_s);
+  for (int i = 0; i < 3; ++i) {
+    b.phi[i] = std::exp(-dt_s / e.bias_instability_tau_s[i]);
+    b.gm_sigma[i] = e.bias_instability_sigma[i] * std::sqrt(std::max(0.0, 1.0 - b.phi[i] * b.phi[i]));
+  }
+  return b;
+}
+
+// Always draws six normals so that the stream stays aligned whatever the parameters.
+void ImuModel::BiasStep::apply(Vec3& rw, Vec3& gm, Rng& rng) const {
+  for (int i = 0; i < 3; ++i) {
+    const double w_rw = rng.normal();
+    const double w_gm = rng.normal();
+    rw[i] += rw_sigma * w_rw;
+    gm[i] = phi[i] * gm[i] + gm_sigma[i] * w_gm;
+  }
+}
+
+void ImuModel::skip_intervals(std::int64_t intervals) {
+  if (intervals <= 0) return;
+  const double span_s = dt_s_ * static_cast<double>(intervals);
+  BiasStep::over(params_.gyroscope_random_walk, params_.gyro, span_s).apply(gyro_rw_, gyro_gm_, gyro_bias_rng_);
+  BiasStep::over(params_.accelerometer_random_walk, params_.accel, span_s).apply(accel_rw_, accel_gm_, accel_bias_rng_);
+}
+
 Vec3 ImuModel::apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias, double white_sigma,
                            const Vec3& x, Rng& noise) const {
   const double n0 = noise.normal(), n1 = noise.normal(), n2 = noise.normal();
@@ -236,8 +254,8 @@ Vec3 ImuModel::apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias
 
 ImuSample ImuModel::measure(TimeNs t_ns, const Vec3& omega_true, const Vec3& f_true, ImuBiasSample* bias_out) {
   if (!first_) {
-    propagate_bias(params_.gyroscope_random_walk, params_.gyro, dt_s_, gyro_rw_, gyro_gm_, gyro_bias_rng_);
-    propagate_bias(params_.accelerometer_random_walk, params_.accel, dt_s_, accel_rw_, accel_gm_, accel_bias_rng_);
+    gyro_step_.apply(gyro_rw_, gyro_gm_, gyro_bias_rng_);
+    accel_step_.apply(accel_rw_, accel_gm_, accel_bias_rng_);
   }
   first_ = false;
   const double t_s = ns_to_s(t_ns);
@@ -311,6 +329,38 @@ std::vector<ImuSample> ImuModel::simulate(const TruthTrajectory& truth, std::vec
     ImuBiasSample b;
     out.push_back(measure(S[j].t_ns, w, f, bias_out != nullptr ? &b : nullptr));
     if (bias_out != nullptr) bias_out->push_back(b);
+  }
+  return out;
+}
+
+std::vector<ImuSample> ImuModel::simulate_static(const StaticTruth& truth, std::vector<ImuBiasSample>* bias_out) {
+  reset();
+  std::vector<ImuSample> out;
+  if (bias_out != nullptr) bias_out->clear();
+  const bool i1 = id_ == ImuId::I1;
+  std::int64_t last_k = 0;  // interval index of the previous reading (0: turn-on)
+  TimeNs prev_end = 0;
+  for (std::size_t p = 0; p < truth.poses.size(); ++p) {
+    const StaticPoseTruth& pose = truth.poses[p];
+    if (pose.end_ns < pose.start_ns || pose.start_ns < prev_end) {
+      throw std::invalid_argument("ImuModel::simulate_static: poses must be in time order and not overlap; pose " +
+                                  std::to_string(p) + " is [" + std::to_string(pose.start_ns) + ", " +
+                                  std::to_string(pose.end_ns) + ") ns");
+    }
+    prev_end = pose.end_ns;
+    const Vec3& w = i1 ? pose.sample.omega_I1_I1 : pose.sample.omega_I2_I2;
+    const Vec3& f = i1 ? pose.sample.f_I1_I1 : pose.sample.f_I2_I2;
+    // First k >= 1 with k T >= start.
+    std::int64_t k = std::max<std::int64_t>(1, (pose.start_ns + period_ns_ - 1) / period_ns_);
+    for (; k * period_ns_ < pose.end_ns; ++k) {
+      // The reading at k carries k - 1 interval steps since turn-on, as in simulate(): measure()
+      // takes one of them (none for the first reading), the rest of the gap is skipped.
+      skip_intervals(k - last_k - 1);
+      ImuBiasSample b;
+      out.push_back(measure(k * period_ns_, w, f, bias_out != nullptr ? &b : nullptr));
+      if (bias_out != nullptr) bias_out->push_back(b);
+      last_k = k;
+    }
   }
   return out;
 }

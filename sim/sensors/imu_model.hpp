@@ -151,6 +151,17 @@ class ImuModel {
   // Calls reset() first, so repeated calls give the same stream.
   std::vector<ImuSample> simulate(const TruthTrajectory& truth,
                                   std::vector<ImuBiasSample>* bias_out = nullptr);
+  // Readings at the same instants t_k = k / rate_hz (k >= 1) that fall inside a static pose's
+  // interval [start, end), of that pose's truth. Between poses no reading is taken, but the bias
+  // processes run on: the skipped intervals are one exact step each (skip_intervals), so the
+  // stream is a draw from the same process as a dense simulate() of the whole sequence (not the
+  // same numbers). Calls reset() first.
+  std::vector<ImuSample> simulate_static(const StaticTruth& truth, std::vector<ImuBiasSample>* bias_out = nullptr);
+
+  // Advances the bias processes over `intervals` sampling intervals without a reading, in one
+  // exact step: the random walk by K sqrt(m dt) w, the Gauss-Markov part by phi^m and
+  // sigma sqrt(1 - phi^2m) w. Draws the same six normals per triad as one interval does.
+  void skip_intervals(std::int64_t intervals);
 
   const ImuParams& params() const { return params_; }
   ImuId id() const { return id_; }
@@ -161,6 +172,17 @@ class ImuModel {
   Vec3 apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias, double white_sigma,
                    const Vec3& x, Rng& noise) const;
 
+  // The bias processes' step over m sampling intervals (m = 1 for every reading): random-walk
+  // increment sigma and Gauss-Markov decay and innovation sigma per axis. Computed once per m,
+  // not per reading (an exp and two square roots per axis).
+  struct BiasStep {
+    double rw_sigma = 0.0;
+    Vec3 phi = Vec3::Ones();
+    Vec3 gm_sigma = Vec3::Zero();
+    static BiasStep over(double random_walk, const TriadErrors& e, double dt_s);
+    void apply(Vec3& rw, Vec3& gm, Rng& rng) const;
+  };
+
   ImuParams params_;
   ImuId id_;
   Rng rng_;
@@ -170,6 +192,7 @@ class ImuModel {
   Mat3 accel_T_ = Mat3::Identity();
   TimeNs period_ns_ = 0;
   double dt_s_ = 0.0;
+  BiasStep gyro_step_, accel_step_;  // over one sampling interval
 
   // Run state (reset()).
   Rng gyro_noise_, accel_noise_, gyro_bias_rng_, accel_bias_rng_;

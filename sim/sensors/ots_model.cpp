@@ -271,4 +271,23 @@ std::vector<OtsSample> OtsModel::simulate(const TruthTrajectory& truth, std::vec
   return out;
 }
 
+std::vector<OtsSample> OtsModel::simulate_static(const StaticTruth& truth, std::vector<OtsHidden>* reasons) {
+  reset();
+  std::vector<OtsSample> out;
+  if (reasons != nullptr) reasons->clear();
+  const auto exposure = [&](double k) { return s_to_ns(params_.phase_s + k / params_.rate_hz); };
+  for (const StaticPoseTruth& pose : truth.poses) {
+    double k = std::ceil((ns_to_s(pose.start_ns) - params_.phase_s) * params_.rate_hz - 1e-9);
+    while (exposure(k) < pose.start_ns) k += 1.0;
+    TruthSample at = pose.sample;
+    for (TimeNs t = exposure(k); t < pose.end_ns; k += 1.0, t = exposure(k)) {
+      at.t_ns = t;
+      const Frame f = measure(at, truth.rig);
+      out.push_back(f.sample);
+      if (reasons != nullptr) reasons->push_back(f.reason);
+    }
+  }
+  return out;
+}
+
 }  // namespace otsimu::sensors

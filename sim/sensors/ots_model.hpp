@@ -124,6 +124,9 @@ class OtsModel {
   // All frames of the truth's span. `reasons`, when given, gets one entry per frame. Calls
   // reset() first, so repeated calls give the same stream.
   std::vector<OtsSample> simulate(const TruthTrajectory& truth, std::vector<OtsHidden>* reasons = nullptr);
+  // The frames whose exposure instants (the same grid as simulate()) fall inside a static pose's
+  // interval [start, end), each of that pose's truth. Calls reset() first.
+  std::vector<OtsSample> simulate_static(const StaticTruth& truth, std::vector<OtsHidden>* reasons = nullptr);
 
   const OtsParams& params() const { return params_; }
 

@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <system_error>
+#include <type_traits>
 
 namespace otsimu::sensors {
 
@@ -40,8 +41,12 @@ std::vector<StreamEvent> arrival_order(const SampleStream& stream) {
   return ev;
 }
 
-SensorRun simulate_sensors_session(const TruthTrajectory& truth, const SensorSuiteParams& params,
-                                   std::uint64_t root_seed, std::uint64_t run_index, std::string_view session) {
+namespace {
+
+// One session of the rig's sensors over either kind of truth (a dense trajectory or static poses).
+template <class Truth>
+SensorRun simulate_session(const Truth& truth, const SensorSuiteParams& params, std::uint64_t root_seed,
+                           std::uint64_t run_index, std::string_view session) {
   SensorRun run;
   ImuModel imu1(params.imu1, ImuId::I1, Rng::for_stream(root_seed, run_index, "imu1"));
   ImuModel imu2(params.imu2, ImuId::I2, Rng::for_stream(root_seed, run_index, "imu2"));
@@ -52,17 +57,40 @@ SensorRun simulate_sensors_session(const TruthTrajectory& truth, const SensorSui
     ots_rng = ots_rng.child(session);
   }
   OtsModel ots(params.ots, ots_rng);
-  std::vector<ImuSample> s1 = imu1.simulate(truth, &run.imu1_bias);
-  std::vector<ImuSample> s2 = imu2.simulate(truth, &run.imu2_bias);
+  constexpr bool kStatic = std::is_same_v<Truth, StaticTruth>;
+  std::vector<ImuSample> s1, s2;
+  if constexpr (kStatic) {
+    s1 = imu1.simulate_static(truth, &run.imu1_bias);
+    s2 = imu2.simulate_static(truth, &run.imu2_bias);
+  } else {
+    s1 = imu1.simulate(truth, &run.imu1_bias);
+    s2 = imu2.simulate(truth, &run.imu2_bias);
+  }
   // Each IMU's clock offset against the OTS (ImuParams::clock_offset_s): its stamps run late.
   for (auto [samples, p] : {std::pair{&s1, &params.imu1}, std::pair{&s2, &params.imu2}})
     if (p->clock_offset_s != 0.0)
       for (ImuSample& x : *samples) x.t_ns += s_to_ns(p->clock_offset_s);
   run.stream.imu = merge_imu(s1, s2);
-  run.stream.ots = ots.simulate(truth, &run.stream.ots_reason);
+  if constexpr (kStatic) {
+    run.stream.ots = ots.simulate_static(truth, &run.stream.ots_reason);
+  } else {
+    run.stream.ots = ots.simulate(truth, &run.stream.ots_reason);
+  }
   run.imu1_turn_on = imu1.turn_on();
   run.imu2_turn_on = imu2.turn_on();
   return run;
+}
+
+}  // namespace
+
+SensorRun simulate_sensors_session(const TruthTrajectory& truth, const SensorSuiteParams& params,
+                                   std::uint64_t root_seed, std::uint64_t run_index, std::string_view session) {
+  return simulate_session(truth, params, root_seed, run_index, session);
+}
+
+SensorRun simulate_sensors_session(const StaticTruth& truth, const SensorSuiteParams& params,
+                                   std::uint64_t root_seed, std::uint64_t run_index, std::string_view session) {
+  return simulate_session(truth, params, root_seed, run_index, session);
 }
 
 SensorRun simulate_sensors(const TruthTrajectory& truth, const SensorSuiteParams& params, std::uint64_t root_seed,

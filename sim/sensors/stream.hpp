@@ -91,6 +91,10 @@ SensorRun simulate_sensors(const TruthTrajectory& truth, const SensorSuiteParams
 // run, while every noise stream, and the OTS's, is independent of it (keyed by `session`).
 SensorRun simulate_sensors_session(const TruthTrajectory& truth, const SensorSuiteParams& params,
                                    std::uint64_t root_seed, std::uint64_t run_index, std::string_view session);
+// The same session over static poses (ImuModel/OtsModel::simulate_static): readings and frames
+// only inside the poses' intervals, the bias processes running on between them.
+SensorRun simulate_sensors_session(const StaticTruth& truth, const SensorSuiteParams& params,
+                                   std::uint64_t root_seed, std::uint64_t run_index, std::string_view session);
 
 // ---- CSV --------------------------------------------------------------------------------------
 

@@ -41,4 +41,19 @@ struct TruthTrajectory {
   std::vector<TruthSample> samples;  // samples[k].t_ns == k * dt_ns
 };
 
+// The truth of a sequence of static poses (the calibration's): constant over each pose's interval
+// [start_ns, end_ns), and not defined between them (the moves, from which no reading is used).
+// One settled sample per pose stands for thousands of identical physics steps.
+struct StaticPoseTruth {
+  TimeNs start_ns = 0;
+  TimeNs end_ns = 0;
+  TruthSample sample;  // sample.t_ns == start_ns
+  std::int64_t settle_steps = 0;  // physics steps the servos took to come to rest (a diagnostic)
+};
+struct StaticTruth {
+  RigGeometry rig;
+  std::vector<StaticPoseTruth> poses;  // in time order, not overlapping
+  TimeNs duration_ns = 0;              // of the whole sequence, moves included
+};
+
 }  // namespace otsimu

@@ -244,6 +244,58 @@ TEST_CASE("The calibration sequence holds the marker still with 'up' where it wa
   CHECK(checked == 12 * 500);
 }
 
+TEST_CASE("A static pose is the state the dynamics settle to", "[sim][truth][calibration]") {
+  // The same 12-pose sequence recorded both ways: 1 kHz dynamics through every move, settle and
+  // record, and record_static_poses' one settled sample per pose. Over each recording interval
+  // the dynamic truth must equal the static sample (the servos are at rest there).
+  CalibrationSequenceOptions co;
+  co.pose_count = 12;
+  co.move_s = 0.5;
+  co.settle_s = 0.5;
+  co.record_s = 0.5;
+  const CalibrationSequence seq(co);
+  World w = testbed_world();
+  Testbed tb(w);
+  TruthRecordOptions o;
+  o.duration_ns = seq.duration_ns();
+  o.warmup_ns = kNsPerS / 2;
+  o.ots_changes = seq.ots_schedule(tb.model_ots_pose(), tb.marker_centroid_W());
+  o.line_of_sight = true;
+  const TruthTrajectory dense = record_truth(tb, seq.trajectory(), o);
+  StaticPoseOptions so;
+  so.ots_changes = o.ots_changes;
+  const StaticTruth still = record_static_poses(tb, seq, so);
+  REQUIRE(still.poses.size() == 12);
+  CHECK(still.duration_ns == seq.duration_ns());
+  CHECK(still.rig.gravity_dir_O.isApprox(dense.rig.gravity_dir_O, 1e-12));
+  CHECK(still.rig.stage_axis_O.isApprox(dense.rig.stage_axis_O, 1e-12));
+  int compared = 0, masks_equal = 0;
+  for (std::size_t i = 0; i < 12; ++i) {
+    const StaticPoseTruth& p = still.poses[i];
+    CHECK(p.start_ns == seq.poses()[i].record_start_ns);
+    CHECK(p.end_ns == seq.poses()[i].record_end_ns);
+    CHECK(p.settle_steps < 300);  // the servos need tens of milliseconds, not the 1 s they get
+    for (const TruthSample& d : dense.samples) {
+      if (d.t_ns < p.start_ns || d.t_ns >= p.end_ns) continue;
+      ++compared;
+      CHECK(so3::angle_between(d.q_OM, p.sample.q_OM) < 1e-7);
+      CHECK(so3::angle_between(d.q_OI2, p.sample.q_OI2) < 1e-7);
+      CHECK((d.p_OM_O - p.sample.p_OM_O).norm() < 1e-8);
+      CHECK((d.f_I2_I2 - p.sample.f_I2_I2).norm() < 1e-6);
+      CHECK((d.f_I1_I1 - p.sample.f_I1_I1).norm() < 1e-9);
+      CHECK((d.omega_I2_I2 - p.sample.omega_I2_I2).norm() < 1e-6);
+      masks_equal += d.sphere_visible_mask == p.sample.sphere_visible_mask;
+    }
+  }
+  CHECK(compared == 12 * 500);
+  CHECK(masks_equal == compared);
+  // Too little time to settle is an error naming the pose, not a moving "static" truth.
+  StaticPoseOptions hasty = so;
+  hasty.still_rad_s = 1e-30;
+  hasty.max_settle_s = 0.02;
+  CHECK_THROWS_WITH(record_static_poses(tb, seq, hasty), Contains("calibration pose 0 is not still"));
+}
+
 TEST_CASE("Bad recording options and unstable physics give clear errors", "[sim][truth]") {
   World w = testbed_world();
   TruthRecordOptions o = short_run(0.1);

@@ -239,6 +239,75 @@ TEST_CASE("Bias random walk and Gauss-Markov grow as configured", "[imu]") {
   CHECK(s_gm01 / std::sqrt(s_gm0 * s_gm1) == Approx(std::exp(-2.0)).margin(0.15));
 }
 
+TEST_CASE("Skipped intervals between static poses are one exact bias step", "[imu]") {
+  // The same process as above, but the 1000 intervals between the first and the last reading
+  // skipped in one step (simulate_static between calibration poses): the same variances and
+  // correlation within the same resolution.
+  ImuParams p = ImuParams::ideal(100.0);
+  p.gyroscope_random_walk = 1e-4;
+  p.accel.bias_instability_sigma = Vec3::Constant(0.01);
+  p.accel.bias_instability_tau_s = Vec3::Constant(5.0);
+  const int runs = 400;
+  double s_rw = 0, s_gm0 = 0, s_gm1 = 0, s_gm01 = 0;
+  for (int run = 0; run < runs; ++run) {
+    StaticTruth truth;
+    truth.poses.resize(2);
+    truth.poses[0].start_ns = 10'000'000;
+    truth.poses[0].end_ns = 20'000'000;  // the reading at k = 1 only
+    truth.poses[1].start_ns = 10'010'000'000;
+    truth.poses[1].end_ns = 10'020'000'000;  // k = 1001 only
+    ImuModel imu(p, ImuId::I2, Rng::for_stream(4, static_cast<std::uint64_t>(run), "imu2"));
+    std::vector<ImuBiasSample> b;
+    const std::vector<ImuSample> out = imu.simulate_static(truth, &b);
+    REQUIRE(out.size() == 2);
+    REQUIRE(out[1].t_ns == 10'010'000'000);
+    s_rw += b[1].gyro_rad_s.x() * b[1].gyro_rad_s.x();
+    s_gm0 += b[0].accel_m_s2.x() * b[0].accel_m_s2.x();
+    s_gm1 += b[1].accel_m_s2.x() * b[1].accel_m_s2.x();
+    s_gm01 += b[0].accel_m_s2.x() * b[1].accel_m_s2.x();
+  }
+  CHECK(std::sqrt(s_rw / runs) == Approx(1e-4 * std::sqrt(10.0)).epsilon(0.12));
+  CHECK(std::sqrt(s_gm0 / runs) == Approx(0.01).epsilon(0.12));
+  CHECK(std::sqrt(s_gm1 / runs) == Approx(0.01).epsilon(0.12));
+  CHECK(s_gm01 / std::sqrt(s_gm0 * s_gm1) == Approx(std::exp(-2.0)).margin(0.15));
+}
+
+TEST_CASE("Static poses without gaps give the dense stream of the same truth", "[imu]") {
+  // One static pose over the whole record: no interval is skipped, so simulate_static draws the
+  // same numbers in the same order as simulate() over a dense constant trajectory.
+  ImuParams p;  // every default error term on
+  p.average_over_interval = false;
+  const Vec3 w(0.01, -0.02, 0.005), f(0.3, -9.7, 1.1);
+  TruthTrajectory dense;
+  dense.dt_ns = 10'000'000;
+  for (int k = 0; k <= 300; ++k) {
+    TruthSample& x = dense.samples.emplace_back();
+    x.t_ns = k * dense.dt_ns;
+    x.omega_I2_I2 = w;
+    x.f_I2_I2 = f;
+  }
+  StaticTruth still;
+  StaticPoseTruth& pose = still.poses.emplace_back();
+  pose.start_ns = 0;
+  pose.end_ns = 300 * dense.dt_ns + 1;
+  pose.sample = dense.samples.front();
+  ImuModel a(p, ImuId::I2, Rng::for_stream(9, 3, "imu2"));
+  ImuModel b(p, ImuId::I2, Rng::for_stream(9, 3, "imu2"));
+  const std::vector<ImuSample> x = a.simulate(dense);
+  const std::vector<ImuSample> y = b.simulate_static(still);
+  REQUIRE(x.size() == 300);
+  REQUIRE(y.size() == x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    CHECK(y[i].t_ns == x[i].t_ns);
+    CHECK(y[i].gyro_rad_s == x[i].gyro_rad_s);
+    CHECK(y[i].accel_m_s2 == x[i].accel_m_s2);
+  }
+  // Poses out of order are an error, not a silent stream.
+  StaticTruth bad = still;
+  bad.poses.push_back(still.poses.front());
+  CHECK_THROWS_WITH(b.simulate_static(bad), Catch::Contains("time order"));
+}
+
 TEST_CASE("Default accelerometer errors reproduce the paper's Table 2", "[imu][paper]") {
   // 60 static poses spread over the sphere, one reading each (as imu_model.cpp's derivation
   // assumes), RMS of |a| - g0 before and after removing the true DC bias, averaged (as RMS^2)
