@@ -128,12 +128,16 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
 
   const bool need_calibration = with_calibration && (s.experiment == Experiment::kCalibration ||
                                                     s.calibration.source == CalibrationSpec::Source::kEstimated);
-  std::string key;
+  std::string key, readings_key;
   if (need_calibration) {
     Json k = Json::object();
     k["calibration"] = s.effective.at("calibration");
     k["ots"] = s.effective.at("ots");
     key = k.dump(0);
+    // The session's readings also depend on the IMUs and the seed (the run index is the cache's).
+    k["imu"] = s.effective.at("imu");
+    k["seed"] = s.seed;
+    readings_key = k.dump(0);
   }
   if (need_calibration && previous && previous->calibration && previous->calibration_key == key) {
     setup.calibration = previous->calibration;
@@ -154,6 +158,12 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
     setup.calibration = std::make_shared<const StaticTruth>(
         sim::record_static_poses(testbed, setup.calibration_sequence, oc));
     setup.calibration_key = key;
+  }
+  if (need_calibration) {
+    const bool same = previous && previous->calibration_readings && previous->calibration_readings_key == readings_key &&
+                      previous->calibration == setup.calibration;
+    setup.calibration_readings = same ? previous->calibration_readings : std::make_shared<CalibrationReadingsCache>();
+    setup.calibration_readings_key = readings_key;
   }
   setup.physics_s = seconds_since(t0);
   return setup;
@@ -198,25 +208,19 @@ FilterConfig derive_filter_config(const Scenario& s, const FilterSpec& spec, con
   return c;
 }
 
-CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& setup, std::uint64_t run) {
-  CalibrationOutcome out;
-  out.estimated = true;
+CalibrationReadings read_calibration_session(const Scenario& s, const VariantSetup& setup, std::uint64_t run) {
   const sensors::SensorRun sr = sensors::simulate_sensors_session(*setup.calibration, setup.calibration_sensors,
                                                                   s.seed, run, "calibration");
   std::vector<ImuSample> imu1, imu2;
   for (const ImuSample& x : sr.stream.imu) (x.imu == ImuId::I1 ? imu1 : imu2).push_back(x);
-
-  std::vector<Vec3> a1, a2;
-  struct PoseMeans {
-    Vec3 a1, a2;
-    std::optional<Quat> q_OM;
-  };
-  std::vector<PoseMeans> poses;
+  CalibrationReadings r;
+  r.true_accel_bias_I1 = sr.imu1_turn_on.accel_bias;
+  r.true_accel_bias_I2 = sr.imu2_turn_on.accel_bias;
   for (const sim::CalibrationPose& p : setup.calibration_sequence.poses()) {
     const auto [b1, e1] = stamp_range(imu1, p.record_start_ns, p.record_end_ns);
     const auto [b2, e2] = stamp_range(imu2, p.record_start_ns, p.record_end_ns);
     if (e1 - b1 < 2 || e2 - b2 < 2) continue;
-    PoseMeans m{Vec3::Zero(), Vec3::Zero(), std::nullopt};
+    CalibrationReadings::Pose m{Vec3::Zero(), Vec3::Zero(), std::nullopt};
     for (std::size_t i = b1; i < e1; ++i) m.a1 += imu1[i].accel_m_s2;
     for (std::size_t i = b2; i < e2; ++i) m.a2 += imu2[i].accel_m_s2;
     m.a1 /= static_cast<double>(e1 - b1);
@@ -225,9 +229,37 @@ CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& s
     for (const OtsSample& o : sr.stream.ots)
       if (o.visible && o.t_ns >= p.record_start_ns && o.t_ns < p.record_end_ns) qs.push_back(o.q_OM);
     if (qs.size() >= 3) m.q_OM = calib::average_rotation(qs);
+    r.poses.push_back(m);
+  }
+  return r;
+}
+
+std::shared_ptr<const CalibrationReadings> CalibrationReadingsCache::get(std::uint64_t run,
+                                                                        const std::function<CalibrationReadings()>& make) {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = runs_.find(run);
+    if (it != runs_.end()) return it->second;
+  }
+  // Made outside the lock (the costly part); two threads never ask for the same run at once,
+  // and if they did the second result, equal to the first, would be dropped.
+  auto made = std::make_shared<const CalibrationReadings>(make());
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return runs_.emplace(run, std::move(made)).first->second;
+}
+
+CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& setup, std::uint64_t run) {
+  CalibrationOutcome out;
+  out.estimated = true;
+  const auto make = [&] { return read_calibration_session(s, setup, run); };
+  const std::shared_ptr<const CalibrationReadings> readings =
+      setup.calibration_readings ? setup.calibration_readings->get(run, make)
+                                 : std::make_shared<const CalibrationReadings>(make());
+  const std::vector<CalibrationReadings::Pose>& poses = readings->poses;
+  std::vector<Vec3> a1, a2;
+  for (const CalibrationReadings::Pose& m : poses) {
     a1.push_back(m.a1);
     a2.push_back(m.a2);
-    poses.push_back(m);
   }
 
   // Eq. (1): the DC bias is the centre of the sphere of radius g0 through the pose means.
@@ -251,7 +283,7 @@ CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& s
 
   // Eq. (2) on the poses in which the OTS saw the marker.
   std::vector<calib::AlignmentPose> ap;
-  for (const PoseMeans& m : poses)
+  for (const CalibrationReadings::Pose& m : poses)
     if (m.q_OM) ap.push_back({correct1(m.a1), correct2(m.a2), *m.q_OM});
   out.poses_seen = static_cast<int>(ap.size());
   out.pose_means_I1 = a1;
@@ -260,7 +292,7 @@ CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& s
   ao.gravity = kStandardGravity;
   out.alignment = calib::align_axes(ap, ao);
 
-  const Vec3 true_b1 = sr.imu1_turn_on.accel_bias, true_b2 = sr.imu2_turn_on.accel_bias;
+  const Vec3 true_b1 = readings->true_accel_bias_I1, true_b2 = readings->true_accel_bias_I2;
   out.accel_bias_error_I1 = bias1 - true_b1;
   out.accel_bias_error_I2 = bias2 - true_b2;
   const Quat true_q_OI1 = setup.tracking.samples.front().q_OI1;

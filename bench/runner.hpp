@@ -6,7 +6,10 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +26,30 @@
 
 namespace otsimu::bench {
 
+// What one run's calibration session read at each static pose that gave readings: the mean
+// specific force of each IMU and the average OTS orientation (when seen in >= 3 frames). This is
+// the costly part of Eq. (1)-(2) (simulating the session's sensors), and it is the same for every
+// variant whose calibration settings, IMUs and seed agree (Tables 4 and 5 vary the occlusion).
+struct CalibrationReadings {
+  struct Pose {
+    Vec3 a1, a2;
+    std::optional<Quat> q_OM;
+  };
+  std::vector<Pose> poses;
+  Vec3 true_accel_bias_I1 = Vec3::Zero();  // the run's turn-on draws (for the reports' errors)
+  Vec3 true_accel_bias_I2 = Vec3::Zero();
+};
+
+// Readings per run index, shared by the variants that agree; safe to use from the worker threads.
+class CalibrationReadingsCache {
+ public:
+  std::shared_ptr<const CalibrationReadings> get(std::uint64_t run, const std::function<CalibrationReadings()>& make);
+
+ private:
+  std::mutex mutex_;
+  std::map<std::uint64_t, std::shared_ptr<const CalibrationReadings>> runs_;
+};
+
 // What is deterministic about a variant: the truth of the tracking run and of the calibration
 // sequence, and the sensor parameters both use.
 struct VariantSetup {
@@ -33,6 +60,8 @@ struct VariantSetup {
   // calibration settings are equal: the sequence is the same physics.
   std::shared_ptr<const StaticTruth> calibration;
   std::string calibration_key;         // the settings the calibration truth was made from
+  std::shared_ptr<CalibrationReadingsCache> calibration_readings;  // shared like `calibration`
+  std::string calibration_readings_key;  // its settings: calibration_key's, the IMUs and the seed
   sim::CalibrationSequence calibration_sequence;
   sensors::SensorSuiteParams tracking_sensors;
   sensors::SensorSuiteParams calibration_sensors;  // no scheduled occlusion, no drop-outs
@@ -71,7 +100,11 @@ struct CalibrationOutcome {
   std::vector<Vec3> pose_means_I1, pose_means_I2;  // raw specific force per static pose [m/s^2]
 };
 
-// Runs the calibration sequence's sensors for one run and fits Eq. (1) and Eq. (2). Throws
+// Simulates one run's calibration session over the static poses and averages each pose.
+CalibrationReadings read_calibration_session(const Scenario& scenario, const VariantSetup& setup, std::uint64_t run);
+
+// Runs the calibration sequence's sensors for one run (or takes them from the setup's cache) and
+// fits Eq. (1) and Eq. (2). Throws
 // std::invalid_argument when the pose set is degenerate (the fit's own message).
 CalibrationOutcome estimate_calibration(const Scenario& scenario, const VariantSetup& setup, std::uint64_t run);
 
