@@ -120,6 +120,7 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
     ots.occlusion.dropout.frame_probability = s.occlusion.dropout_probability;
   }
   setup.tracking_sensors = {s.imu1, s.imu2, ots};
+  setup.tracking_inputs = sensors::sensor_inputs(setup.tracking, setup.tracking_sensors);
   setup.calibration_sensors = {s.imu1, s.imu2, ots_cal};
 
   const TruthSample& first = setup.tracking.samples.front();
@@ -362,7 +363,7 @@ PreparedRun prepare_run(const Scenario& s, const VariantSetup& setup, std::uint6
   PreparedRun pr;
   pr.run = run;
   const TruthTrajectory& truth = setup.tracking;
-  pr.sensors = sensors::simulate_sensors(truth, setup.tracking_sensors, s.seed, run);
+  pr.sensors = sensors::simulate_sensors(truth, setup.tracking_sensors, s.seed, run, &setup.tracking_inputs);
   const sensors::SensorRun& sr = pr.sensors;
 
   // Calibration: estimated from the simulated static poses (the default), or the truth.

@@ -64,6 +64,7 @@ struct VariantSetup {
   std::string calibration_readings_key;  // its settings: calibration_key's, the IMUs and the seed
   sim::CalibrationSequence calibration_sequence;
   sensors::SensorSuiteParams tracking_sensors;
+  sensors::SensorInputs tracking_inputs;  // the IMUs' truth at their readings, shared by the runs
   sensors::SensorSuiteParams calibration_sensors;  // no scheduled occlusion, no drop-outs
   TimeNs tracking_start_ns = 0;        // end of the rest: filters start here
   TimeNs occlusion_start_ns = 0;

@@ -278,12 +278,10 @@ ImuSample ImuModel::measure(TimeNs t_ns, const Vec3& omega_true, const Vec3& f_t
   return s;
 }
 
-std::vector<ImuSample> ImuModel::simulate(const TruthTrajectory& truth, std::vector<ImuBiasSample>* bias_out) {
-  reset();
-  std::vector<ImuSample> out;
-  if (bias_out != nullptr) bias_out->clear();
+ImuInputs ImuModel::inputs(const TruthTrajectory& truth) const {
+  ImuInputs in;
   const auto& S = truth.samples;
-  if (S.empty()) return out;
+  if (S.empty()) return in;
   if (truth.dt_ns <= 0) throw std::invalid_argument("ImuModel::simulate: truth dt_ns must be > 0; got " + std::to_string(truth.dt_ns));
   if (S.front().t_ns != 0) {
     throw std::invalid_argument("ImuModel::simulate: truth must start at t = 0; first sample at t_ns = " +
@@ -299,8 +297,9 @@ std::vector<ImuSample> ImuModel::simulate(const TruthTrajectory& truth, std::vec
   // make_axis_rotation is evenly spaced by construction.
   const bool i1 = id_ == ImuId::I1;
   const std::size_t count = (S.size() - 1) / n;
-  out.reserve(count);
-  if (bias_out != nullptr) bias_out->reserve(count);
+  in.t_ns.reserve(count);
+  in.omega.reserve(count);
+  in.f.reserve(count);
   const double inv_n = 1.0 / static_cast<double>(n);
   for (std::size_t k = 1; k <= count; ++k) {
     const std::size_t j = k * n;
@@ -326,8 +325,30 @@ std::vector<ImuSample> ImuModel::simulate(const TruthTrajectory& truth, std::vec
       w = i1 ? S[j].omega_I1_I1 : S[j].omega_I2_I2;
       f = i1 ? S[j].f_I1_I1 : S[j].f_I2_I2;
     }
+    in.t_ns.push_back(S[j].t_ns);
+    in.omega.push_back(w);
+    in.f.push_back(f);
+  }
+  return in;
+}
+
+std::vector<ImuSample> ImuModel::simulate(const TruthTrajectory& truth, std::vector<ImuBiasSample>* bias_out) {
+  return simulate(inputs(truth), bias_out);
+}
+
+std::vector<ImuSample> ImuModel::simulate(const ImuInputs& in, std::vector<ImuBiasSample>* bias_out) {
+  reset();
+  std::vector<ImuSample> out;
+  if (bias_out != nullptr) bias_out->clear();
+  const std::size_t count = in.t_ns.size();
+  if (in.omega.size() != count || in.f.size() != count) {
+    throw std::invalid_argument("ImuModel::simulate: ImuInputs fields differ in length");
+  }
+  out.reserve(count);
+  if (bias_out != nullptr) bias_out->reserve(count);
+  for (std::size_t k = 0; k < count; ++k) {
     ImuBiasSample b;
-    out.push_back(measure(S[j].t_ns, w, f, bias_out != nullptr ? &b : nullptr));
+    out.push_back(measure(in.t_ns[k], in.omega[k], in.f[k], bias_out != nullptr ? &b : nullptr));
     if (bias_out != nullptr) bias_out->push_back(b);
   }
   return out;

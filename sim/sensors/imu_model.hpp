@@ -123,6 +123,16 @@ struct ImuBiasSample {
   Vec3 accel_m_s2 = Vec3::Zero();
 };
 
+// What one IMU's readings are made of before its errors: the truth of its ImuId at each reading
+// instant t_k = k / rate (k >= 1), averaged over the reading's interval (or taken at t_k). It
+// depends on the truth and the sampling only, not on the run: the runner makes it once per
+// variant and every Monte Carlo run draws its noise on top (ImuModel::simulate(ImuInputs)).
+struct ImuInputs {
+  std::vector<TimeNs> t_ns;
+  std::vector<Vec3> omega;  // [rad/s], sensor frame
+  std::vector<Vec3> f;      // specific force [m/s^2], sensor frame
+};
+
 class ImuModel {
  public:
   // Validates `params`; draws the turn-on errors from rng.child("turn_on"). Noise streams are
@@ -151,6 +161,10 @@ class ImuModel {
   // Calls reset() first, so repeated calls give the same stream.
   std::vector<ImuSample> simulate(const TruthTrajectory& truth,
                                   std::vector<ImuBiasSample>* bias_out = nullptr);
+  // The same from inputs made by inputs(truth) (identical readings).
+  std::vector<ImuSample> simulate(const ImuInputs& inputs, std::vector<ImuBiasSample>* bias_out = nullptr);
+  // The truth this model reads (its ImuId, rate and averaging), with simulate(truth)'s checks.
+  ImuInputs inputs(const TruthTrajectory& truth) const;
   // Readings at the same instants t_k = k / rate_hz (k >= 1) that fall inside a static pose's
   // interval [start, end), of that pose's truth. Between poses no reading is taken, but the bias
   // processes run on: the skipped intervals are one exact step each (skip_intervals), so the

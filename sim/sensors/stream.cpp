@@ -46,7 +46,7 @@ namespace {
 // One session of the rig's sensors over either kind of truth (a dense trajectory or static poses).
 template <class Truth>
 SensorRun simulate_session(const Truth& truth, const SensorSuiteParams& params, std::uint64_t root_seed,
-                           std::uint64_t run_index, std::string_view session) {
+                           std::uint64_t run_index, std::string_view session, const SensorInputs* inputs = nullptr) {
   SensorRun run;
   ImuModel imu1(params.imu1, ImuId::I1, Rng::for_stream(root_seed, run_index, "imu1"));
   ImuModel imu2(params.imu2, ImuId::I2, Rng::for_stream(root_seed, run_index, "imu2"));
@@ -62,6 +62,9 @@ SensorRun simulate_session(const Truth& truth, const SensorSuiteParams& params, 
   if constexpr (kStatic) {
     s1 = imu1.simulate_static(truth, &run.imu1_bias);
     s2 = imu2.simulate_static(truth, &run.imu2_bias);
+  } else if (inputs != nullptr) {
+    s1 = imu1.simulate(inputs->imu1, &run.imu1_bias);
+    s2 = imu2.simulate(inputs->imu2, &run.imu2_bias);
   } else {
     s1 = imu1.simulate(truth, &run.imu1_bias);
     s2 = imu2.simulate(truth, &run.imu2_bias);
@@ -93,9 +96,17 @@ SensorRun simulate_sensors_session(const StaticTruth& truth, const SensorSuitePa
   return simulate_session(truth, params, root_seed, run_index, session);
 }
 
+SensorInputs sensor_inputs(const TruthTrajectory& truth, const SensorSuiteParams& params) {
+  // The models' turn-on draws do not matter here: inputs() reads only the rate and averaging.
+  SensorInputs in;
+  in.imu1 = ImuModel(params.imu1, ImuId::I1, Rng()).inputs(truth);
+  in.imu2 = ImuModel(params.imu2, ImuId::I2, Rng()).inputs(truth);
+  return in;
+}
+
 SensorRun simulate_sensors(const TruthTrajectory& truth, const SensorSuiteParams& params, std::uint64_t root_seed,
-                           std::uint64_t run_index) {
-  return simulate_sensors_session(truth, params, root_seed, run_index, "");
+                           std::uint64_t run_index, const SensorInputs* inputs) {
+  return simulate_session(truth, params, root_seed, run_index, "", inputs);
 }
 
 // ---- CSV writing ------------------------------------------------------------------------------

@@ -84,8 +84,17 @@ struct SensorRun {
   std::vector<ImuBiasSample> imu2_bias;
 };
 
+// Both IMUs' inputs (ImuModel::inputs) for one truth and suite: the part of a run that does not
+// depend on the run, made once per variant.
+struct SensorInputs {
+  ImuInputs imu1, imu2;
+};
+SensorInputs sensor_inputs(const TruthTrajectory& truth, const SensorSuiteParams& params);
+
+// `inputs`, when given, must be sensor_inputs(truth, params): the same readings, without
+// re-reading the truth per run.
 SensorRun simulate_sensors(const TruthTrajectory& truth, const SensorSuiteParams& params,
-                           std::uint64_t root_seed, std::uint64_t run_index);
+                           std::uint64_t root_seed, std::uint64_t run_index, const SensorInputs* inputs = nullptr);
 // Another recording of the same run's power-on session (the calibration poses before tracking):
 // the IMUs keep their turn-on draws (biases, scale, misalignment) of simulate_sensors for this
 // run, while every noise stream, and the OTS's, is independent of it (keyed by `session`).
