@@ -16,9 +16,17 @@ otsimu_target_defaults(otsimu_sim)
 # render: offscreen clips through OSMesa (only this target needs it).
 file(GLOB OTSIMU_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp)
 if(OTSIMU_RENDER_SOURCES)
+  # Loaded at run time by its SONAME (offscreen_context.cpp), not linked: every otsimu process
+  # would otherwise load LLVM at start-up.
   find_library(OSMESA_LIBRARY OSMesa REQUIRED)
+  execute_process(COMMAND readelf -d ${OSMESA_LIBRARY} OUTPUT_VARIABLE osmesa_dynamic RESULT_VARIABLE osmesa_rc)
+  if(NOT osmesa_rc EQUAL 0 OR NOT osmesa_dynamic MATCHES "Library soname: \\[([^]]+)\\]")
+    message(FATAL_ERROR "cannot read the SONAME of ${OSMESA_LIBRARY} with readelf (binutils)")
+  endif()
+  set(OTSIMU_OSMESA_SONAME ${CMAKE_MATCH_1})
   add_library(otsimu_render STATIC ${OTSIMU_RENDER_SOURCES})
   add_library(otsimu::render ALIAS otsimu_render)
-  target_link_libraries(otsimu_render PUBLIC otsimu::sim ${OSMESA_LIBRARY} PNG::PNG)
+  target_link_libraries(otsimu_render PUBLIC otsimu::sim PNG::PNG ${CMAKE_DL_LIBS})
+  target_compile_definitions(otsimu_render PRIVATE OTSIMU_OSMESA_SONAME="${OTSIMU_OSMESA_SONAME}")
   otsimu_target_defaults(otsimu_render)
 endif()

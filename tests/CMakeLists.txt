@@ -67,6 +67,11 @@ if(TARGET otsimu)
   set(data ${CMAKE_CURRENT_SOURCE_DIR}/cli/data)
   set(out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
   add_test(NAME cli.help COMMAND ${expect} 0 "^$" - -- $<TARGET_FILE:otsimu> bench --help)
+  # OSMesa (and the LLVM it brings) is loaded by `render` only: linked, it cost every otsimu
+  # process 30-40 ms before main().
+  add_test(NAME cli.no_osmesa_at_start COMMAND sh -c "ldd \"$1\" > ldd.txt && ! grep -i -e osmesa -e llvm ldd.txt" sh
+           $<TARGET_FILE:otsimu>)
+  set_tests_properties(cli.no_osmesa_at_start PROPERTIES LABELS unit WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   add_test(NAME cli.unknown_key COMMAND ${expect} 2 "unknown_key.yaml:3:3: occlusion.acumulate_s: .*did you mean 'accumulate_s'" ${out}
     -- $<TARGET_FILE:otsimu> bench ${data}/unknown_key.yaml --out ${out})
   add_test(NAME cli.bad_value COMMAND ${expect} 2 "bad_value.yaml:3:15: ots.latency_ms: " ${out}

@@ -6,8 +6,9 @@
 // runs its bundled glad loader, which looks through the libraries already loaded into the process
 // (dl_iterate_phdr) for libGLX / libGL / libEGL / libOSMesa and takes that library's
 // GetProcAddress (glXGetProcAddressARB, eglGetProcAddress, OSMesaGetProcAddress). So a context
-// must be current before mjr_makeContext, and libOSMesa must be loaded: otsimu::render links it,
-// and this class calls into it, so the linker keeps it. No GLEW/glad symbol has to be provided.
+// must be current before mjr_makeContext, and libOSMesa must be loaded: this class dlopens it
+// (RTLD_GLOBAL) when the first context is made, so that only a process that renders pays for
+// loading it and its LLVM. No GLEW/glad symbol has to be provided.
 // If a process also loads libGL (a GUI toolkit), Mesa's shared dispatch still routes MuJoCo's
 // calls to the current OSMesa context (checked on Debian 12, Mesa 22.3); our own GL queries go
 // through OSMesaGetProcAddress for the same reason.
