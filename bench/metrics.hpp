@@ -1,5 +1,5 @@
 #pragma once
-// The metrics of DESIGN.md section 6, defined once and used by bench, replay, tune and render.
+// The metrics of docs/DESIGN.md section 6, defined once and used by bench, replay, tune and render.
 #include <span>
 #include <vector>
 

@@ -2,7 +2,7 @@
 // Shared sample structs and fixed-size aliases: the contract between the simulator, recorded-data
 // readers and the fusion core. SI units throughout; timestamps are int64 nanoseconds.
 //
-// Frame names (DESIGN.md section 3): R_AB rotates vectors from frame B into frame A (the paper's
+// Frame names (docs/DESIGN.md section 3): R_AB rotates vectors from frame B into frame A (the paper's
 // R_B^A); p_AB_A is B's origin seen from A, expressed in A. W world, O OTS camera, M marker,
 // I1 IMU on the OTS, I2 IMU on the marker, S stage platter, T instrument tip.
 #include <cstdint>

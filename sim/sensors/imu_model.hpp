@@ -1,5 +1,5 @@
 #pragma once
-// IMU error model (DESIGN.md section 4): a MEMS gyroscope + accelerometer triad sampled at
+// IMU error model (docs/DESIGN.md section 4): a MEMS gyroscope + accelerometer triad sampled at
 // `rate_hz` from the 1 kHz truth.
 //
 // Per reading k, stamped t_k (the end of its sampling interval), each triad reports

@@ -1,5 +1,5 @@
 #pragma once
-// Why the OTS did not report the marker in a frame (DESIGN.md section 4): scheduled windows (from
+// Why the OTS did not report the marker in a frame (docs/DESIGN.md section 4): scheduled windows (from
 // the scenario), random drop-outs (independent per frame and/or Markov bursts), the measurement
 // volume, and line of sight (TruthSample::sphere_visible_mask, ray casts done by the simulator).
 // The marker is reported only while at least 3 of its spheres are both in line of sight and

@@ -1,5 +1,5 @@
 #pragma once
-// Optical tracking system model (DESIGN.md section 4), Polaris-Vicra-like: 20 Hz frames, noise
+// Optical tracking system model (docs/DESIGN.md section 4), Polaris-Vicra-like: 20 Hz frames, noise
 // made the way a real OTS makes it (fiducial localisation error on each sphere centre, larger
 // along the viewing axis, then the rigid fit of the known marker geometry), or plain pose noise;
 // latency and timestamp jitter; measurement volume, drop-outs, scheduled windows and line of

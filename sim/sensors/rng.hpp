@@ -1,5 +1,5 @@
 #pragma once
-// Seeded random streams (DESIGN.md section 4): one root seed per scenario; every stream gets its
+// Seeded random streams (docs/DESIGN.md section 4): one root seed per scenario; every stream gets its
 // own generator derived by hashing (root seed, run index, stream name), so a stream's numbers do
 // not depend on which other streams exist, in which order they were drawn, or on the thread count.
 //

@@ -48,7 +48,7 @@ TEST_CASE("Chi-square quantiles and bands", "[metrics]") {
 
 TEST_CASE("The bias estimation floor matches the design brief and an independent Monte Carlo", "[metrics]") {
   const double sigma = 0.12 * kRadPerDeg, nd = 0.005 * kRadPerDeg;
-  // DESIGN.md section 7 quotes about 0.0087 / 0.0034 / 0.0016 deg/s after 5 / 10 / 20 s.
+  // docs/DESIGN.md section 7 quotes about 0.0087 / 0.0034 / 0.0016 deg/s after 5 / 10 / 20 s.
   CHECK(metrics::bias_estimation_floor(sigma, 0.05, nd, 5) * kDegPerRad == Approx(0.0087).epsilon(0.06));
   CHECK(metrics::bias_estimation_floor(sigma, 0.05, nd, 10) * kDegPerRad == Approx(0.0034).epsilon(0.06));
   CHECK(metrics::bias_estimation_floor(sigma, 0.05, nd, 20) * kDegPerRad == Approx(0.0016).epsilon(0.08));

@@ -256,7 +256,7 @@ inline void feed(Filter& f, const Event& e) {
     f.update(e.ots);
 }
 
-// |Log(R_true^T R_est)| [rad], the metric of DESIGN.md section 6.
+// |Log(R_true^T R_est)| [rad], the metric of docs/DESIGN.md section 6.
 inline double orientation_error(const Quat& q_true, const Quat& q_est) { return so3::angle_between(q_true, q_est); }
 
 // Slope of the least-squares line through (t, e) [units of e per s].
