@@ -13,6 +13,7 @@ option(OTSIMU_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(OTSIMU_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(OTSIMU_BUILD_BENCHMARKS "Build the Google Benchmark speed checks" ON)
 
+include(GNUInstallDirs)
 include(cmake/OtsimuWarnings.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -24,6 +25,7 @@ add_library(otsimu_mujoco INTERFACE)
 target_include_directories(otsimu_mujoco SYSTEM INTERFACE ${MUJOCO_INCLUDE_DIR})
 target_link_libraries(otsimu_mujoco INTERFACE ${MUJOCO_LIBRARY})
 add_library(mujoco::mujoco ALIAS otsimu_mujoco)
+set_target_properties(otsimu_mujoco PROPERTIES EXPORT_NAME mujoco)
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
@@ -36,11 +38,15 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # Paths the binaries need at run time (models, scenarios, the shared recordings for tests).
 set(OTSIMU_SOURCE_DIR "${PROJECT_SOURCE_DIR}")
 
-# Folder = library target; the link graph is the dependency direction of DESIGN.md section 2:
+# Folder = library target; the link graph is the dependency direction of docs/DESIGN.md section 2:
 #   fusion (Eigen) <- sensors (Eigen) <- sim (MuJoCo) <- bench (everything)
 add_subdirectory(fusion)
 add_subdirectory(sim)
 add_subdirectory(bench)
+
+# cmake --install and CPack (.deb): the otsimu command, the fusion and sim libraries with their
+# headers and an otsimuConfig.cmake for find_package(otsimu).
+include(cmake/OtsimuInstall.cmake)
 
 if(OTSIMU_BUILD_TESTS)
   enable_testing()

@@ -3,6 +3,7 @@ file(GLOB OTSIMU_SENSORS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/s
 add_library(otsimu_sensors STATIC ${OTSIMU_SENSORS_SOURCES})
 add_library(otsimu::sensors ALIAS otsimu_sensors)
 target_link_libraries(otsimu_sensors PUBLIC otsimu::fusion)
+set_target_properties(otsimu_sensors PROPERTIES EXPORT_NAME sensors)
 otsimu_target_defaults(otsimu_sensors)
 
 # sim: the MuJoCo world, stage trajectories, ground truth, line of sight.
@@ -10,7 +11,11 @@ file(GLOB OTSIMU_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 add_library(otsimu_sim STATIC ${OTSIMU_SIM_SOURCES})
 add_library(otsimu::sim ALIAS otsimu_sim)
 target_link_libraries(otsimu_sim PUBLIC otsimu::sensors mujoco::mujoco)
-target_compile_definitions(otsimu_sim PUBLIC OTSIMU_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+# The model is looked up at run time (default_testbed_model_path): the source tree's, else the
+# installed copy.
+target_compile_definitions(otsimu_sim PRIVATE OTSIMU_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+  OTSIMU_INSTALLED_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/otsimu/models")
+set_target_properties(otsimu_sim PROPERTIES EXPORT_NAME sim)
 otsimu_target_defaults(otsimu_sim)
 
 # render: offscreen clips through OSMesa (only this target needs it).

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
+#include <system_error>
 
 #include "fusion/so3.hpp"
 
@@ -46,7 +49,24 @@ bool invisible(const mjModel* m, int g) {
 
 }  // namespace
 
-std::string default_testbed_model_path() { return std::string(OTSIMU_MODELS_DIR) + "/testbed.xml"; }
+std::string default_testbed_model_path() {
+  // $OTSIMU_MODELS_DIR, else the source tree this library was built from (a build tree), else
+  // the installed share/otsimu/models (an installed package, whose source tree may be gone).
+  if (const char* env = std::getenv("OTSIMU_MODELS_DIR"); env != nullptr && *env != '\0') {
+    return std::string(env) + "/testbed.xml";
+  }
+  const std::string built = std::string(OTSIMU_MODELS_DIR) + "/testbed.xml";
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(built, ec)) return built;
+  // An installed program finds the models beside it (PREFIX/bin/x -> PREFIX/share/otsimu), so an
+  // install or a .deb works from whatever prefix it was put in.
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path beside = exe.parent_path().parent_path() / "share/otsimu/models/testbed.xml";
+    if (std::filesystem::is_regular_file(beside, ec)) return beside.string();
+  }
+  return std::string(OTSIMU_INSTALLED_MODELS_DIR) + "/testbed.xml";
+}
 
 Testbed::Testbed(World& world) : world_(&world) {
   const mjModel* m = world.model();

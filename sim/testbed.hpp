@@ -38,7 +38,9 @@ struct TestbedNames {
   static constexpr const char* imu2_gyro = "imu2_gyro";
 };
 
-// Path of the project's testbed model (compiled in from the source tree).
+// Path of the project's testbed model: $OTSIMU_MODELS_DIR/testbed.xml when set, else the source
+// tree's models/ when it exists (a build tree), else share/otsimu/models/ beside the running
+// program's bin/ (an installed tree), else the configured install prefix's.
 std::string default_testbed_model_path();
 
 class Testbed {

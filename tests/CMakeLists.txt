@@ -72,6 +72,10 @@ if(TARGET otsimu)
   add_test(NAME cli.no_osmesa_at_start COMMAND sh -c "ldd \"$1\" > ldd.txt && ! grep -i -e osmesa -e llvm ldd.txt" sh
            $<TARGET_FILE:otsimu>)
   set_tests_properties(cli.no_osmesa_at_start PROPERTIES LABELS unit WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # cmake --install, a project outside the tree with find_package(otsimu), and the .deb.
+  add_test(NAME package.consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.sh ${PROJECT_BINARY_DIR}
+           ${CMAKE_CURRENT_BINARY_DIR}/package_consumer)
+  set_tests_properties(package.consumer PROPERTIES LABELS package TIMEOUT 300)  # not unit: the sanitizer build would need it in the consumer too
   add_test(NAME cli.unknown_key COMMAND ${expect} 2 "unknown_key.yaml:3:3: occlusion.acumulate_s: .*did you mean 'accumulate_s'" ${out}
     -- $<TARGET_FILE:otsimu> bench ${data}/unknown_key.yaml --out ${out})
   add_test(NAME cli.bad_value COMMAND ${expect} 2 "bad_value.yaml:3:15: ots.latency_ms: " ${out}
