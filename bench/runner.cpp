@@ -71,6 +71,9 @@ sensors::OtsParams ots_params(const OtsSpec& spec) {
   p.pose_position_sigma_mm = spec.position_noise_mm;
   p.latency_s = spec.latency_ms * 1e-3;
   p.arrival_jitter_s = spec.jitter_ms * 1e-3;
+  p.motion_noise_per_rad_s = spec.motion_noise_per_deg_s * kDegPerRad;  // growth per deg/s -> per rad/s
+  p.outlier_probability = spec.outlier_probability;
+  p.three_sphere_probability = spec.three_sphere_probability;
   p.occlusion.volume.enabled = spec.enforce_volume;
   return p;
 }

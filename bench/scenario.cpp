@@ -175,6 +175,8 @@ void read_imu(const Rec& r, sensors::ImuParams& p) {
       r.get<double>("accelerometer_random_walk", p.accelerometer_random_walk, Range::at_least(0));
   p.average_over_interval = r.get<bool>("average_over_interval", p.average_over_interval);
   p.clock_offset_s = r.get<double>("clock_offset_ms", p.clock_offset_s * 1e3, Range::between(-1000, 1000)) * 1e-3;
+  p.timestamp_jitter_s =
+      r.get<double>("timestamp_jitter_ms", p.timestamp_jitter_s * 1e3, Range::between(0, 100)) * 1e-3;
   read_triad(r.child("gyro"), p.gyro, true);
   read_triad(r.child("accel"), p.accel, false);
 }
@@ -363,6 +365,11 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
     }
     ots.latency_ms = o.get<double>("latency_ms", 0.0, Range::between(0, 1000));
     ots.jitter_ms = o.get<double>("jitter_ms", 0.0, Range::between(0, 100));
+    ots.motion_noise_per_deg_s =
+        o.get<double>("motion_noise_per_deg_s", ots.motion_noise_per_deg_s, Range::between(0, 10));
+    ots.outlier_probability = o.get<double>("outlier_probability", ots.outlier_probability, Range::between(0, 1));
+    ots.three_sphere_probability =
+        o.get<double>("three_sphere_probability", ots.three_sphere_probability, Range::between(0, 1));
     ots.enforce_volume = o.get<bool>("enforce_volume", true);
     ots.placement = read_placement(o.child("placement"), OtsPlacement{});
     if (o.has("calibration_placement"))

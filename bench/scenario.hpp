@@ -51,6 +51,9 @@ struct OtsSpec {
   double position_noise_mm = 0.25;      // pose model, per axis
   double latency_ms = 0.0;
   double jitter_ms = 0.0;
+  double motion_noise_per_deg_s = 0.0;   // FLE growth with the marker's angular speed (motion blur)
+  double outlier_probability = 0.0;      // per frame: a wrong sphere correspondence
+  double three_sphere_probability = 0.0;  // per frame: the pose from three spheres
   bool enforce_volume = true;
   OtsPlacement placement;                  // while tracking
   std::optional<OtsPlacement> calibration_placement;  // while calibrating (default: the same)

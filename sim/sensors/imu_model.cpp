@@ -145,6 +145,8 @@ void ImuParams::validate() const {
   require_nonneg_finite(gyroscope_random_walk, "gyroscope_random_walk");
   require_nonneg_finite(accelerometer_noise_density, "accelerometer_noise_density");
   require_nonneg_finite(accelerometer_random_walk, "accelerometer_random_walk");
+  require(std::isfinite(timestamp_jitter_s) && timestamp_jitter_s >= 0.0 && timestamp_jitter_s <= 0.1,
+          "timestamp_jitter_s must be in [0, 0.1]; got " + num(timestamp_jitter_s));
   validate_triad(gyro, "gyro");
   validate_triad(accel, "accel");
 }
@@ -192,6 +194,9 @@ void ImuModel::reset() {
   accel_noise_ = noise_root_.child("accel_noise");
   gyro_bias_rng_ = noise_root_.child("gyro_bias");
   accel_bias_rng_ = noise_root_.child("accel_bias");
+  stamp_rng_ = noise_root_.child("stamp");
+  last_stamp_ns_ = 0;
+  first_stamp_ = true;
   gyro_rw_.setZero();
   accel_rw_.setZero();
   // Bias instability starts from its stationary distribution (the sensor has been on a while).
@@ -267,6 +272,12 @@ ImuSample ImuModel::measure(TimeNs t_ns, const Vec3& omega_true, const Vec3& f_t
 
   ImuSample s;
   s.t_ns = t_ns;
+  if (params_.timestamp_jitter_s > 0.0) {
+    s.t_ns += s_to_ns(params_.timestamp_jitter_s * stamp_rng_.normal());
+    if (!first_stamp_ && s.t_ns <= last_stamp_ns_) s.t_ns = last_stamp_ns_ + 1;
+  }
+  first_stamp_ = false;
+  last_stamp_ns_ = s.t_ns;
   s.imu = id_;
   s.gyro_rad_s = apply_triad(params_.gyro, gyro_T_, b_g, sg, omega_true, gyro_noise_);
   s.accel_m_s2 = apply_triad(params_.accel, accel_T_, b_a, sa, f_true, accel_noise_);

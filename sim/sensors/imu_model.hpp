@@ -91,6 +91,11 @@ struct ImuParams {
   // i.e. the sample of the true instant t is stamped t + clock_offset_s. The filters are not
   // told. 0 on the paper's rig.
   double clock_offset_s = 0.0;
+  // Sample-time jitter of the host's stamps, 1 sigma: the reading is of its true instant, its
+  // stamp is off by N(0, jitter) (kept in order: never at or before the previous stamp). From its
+  // own sub-stream ("stamp"), so switching it on leaves every other number unchanged. 0 on the
+  // paper's rig (EBIMU over USB-serial stamps by arrival: ~0.1-1 ms on a real host).
+  double timestamp_jitter_s = 0.0;
 
   static TriadErrors default_gyro();
   static TriadErrors default_accel();
@@ -209,7 +214,9 @@ class ImuModel {
   BiasStep gyro_step_, accel_step_;  // over one sampling interval
 
   // Run state (reset()).
-  Rng gyro_noise_, accel_noise_, gyro_bias_rng_, accel_bias_rng_;
+  Rng gyro_noise_, accel_noise_, gyro_bias_rng_, accel_bias_rng_, stamp_rng_;
+  TimeNs last_stamp_ns_ = 0;
+  bool first_stamp_ = true;
   Vec3 gyro_rw_ = Vec3::Zero(), accel_rw_ = Vec3::Zero();
   Vec3 gyro_gm_ = Vec3::Zero(), accel_gm_ = Vec3::Zero();
   bool first_ = true;

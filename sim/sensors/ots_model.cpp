@@ -53,6 +53,11 @@ void OtsParams::validate() const {
   require_nonneg(latency_s, "latency_s");
   require_nonneg(arrival_jitter_s, "arrival_jitter_s");
   require_nonneg(timestamp_jitter_s, "timestamp_jitter_s");
+  require_nonneg(motion_noise_per_rad_s, "motion_noise_per_rad_s");
+  require(outlier_probability >= 0.0 && outlier_probability <= 1.0,
+          "outlier_probability must be in [0, 1]; got " + num(outlier_probability));
+  require(three_sphere_probability >= 0.0 && three_sphere_probability <= 1.0,
+          "three_sphere_probability must be in [0, 1]; got " + num(three_sphere_probability));
   occlusion.validate();
 }
 
@@ -180,6 +185,7 @@ OtsModel::OtsModel(const OtsParams& params, Rng rng)
 void OtsModel::reset() {
   noise_ = rng_.child("noise");
   timing_ = rng_.child("timing");
+  outliers_ = rng_.child("outliers");
   occlusion_.reset();
   last_arrival_ns_ = 0;
   any_arrival_ = false;
@@ -196,6 +202,11 @@ OtsModel::Frame OtsModel::measure(const TruthSample& at, const RigGeometry& rig)
   for (double& v : w) v = noise_.normal();
   const double w_stamp = timing_.normal();
   const double w_arrival = timing_.normal();
+  const double u_outlier = outliers_.uniform();
+  const double u_three = outliers_.uniform();
+  const double u_pick = outliers_.uniform();
+  // Motion blur: the marker's angular speed at the exposure (IMU2 rides on the marker body).
+  const double blur = 1.0 + params_.motion_noise_per_rad_s * at.omega_I2_I2.norm();
 
   const OcclusionModel::Decision d = occlusion_.decide(at.t_ns, x_true.data(), 4, at.sphere_visible_mask);
   f.reason = d.reason;
@@ -207,13 +218,25 @@ OtsModel::Frame OtsModel::measure(const TruthSample& at, const RigGeometry& rig)
     if (params_.mode == OtsNoiseMode::fiducial) {
       std::array<Vec3, 4> model{}, measured{};
       std::size_t n = 0;
+      const bool all_four = d.seen_mask == 0xF;
+      // A sphere left out of a three-sphere pose; the pair of a wrong correspondence.
+      const int left_out = all_four && u_three < params_.three_sphere_probability ? static_cast<int>(u_pick * 4.0) : -1;
+      const bool swap = all_four && left_out < 0 && u_outlier < params_.outlier_probability;
       for (std::size_t i = 0; i < 4; ++i) {
-        if (!(d.seen_mask & (1u << i))) continue;
-        const Vec3 e(params_.fle_lateral_sigma_m * w[3 * i], params_.fle_lateral_sigma_m * w[3 * i + 1],
-                     params_.fle_axial_sigma_m * w[3 * i + 2]);
+        if (!(d.seen_mask & (1u << i)) || static_cast<int>(i) == left_out) continue;
+        const Vec3 e(params_.fle_lateral_sigma_m * blur * w[3 * i], params_.fle_lateral_sigma_m * blur * w[3 * i + 1],
+                     params_.fle_axial_sigma_m * blur * w[3 * i + 2]);
         model[n] = rig.sphere_centres_M[i];
         measured[n] = x_true[i] + e;
         ++n;
+      }
+      if (left_out >= 0) s.spheres_seen = 3;
+      if (swap) {
+        // Spheres a and b (a != b) matched to each other's model points.
+        const auto a = static_cast<std::size_t>(u_pick * 4.0);
+        const std::size_t b = (a + 1 + static_cast<std::size_t>(u_pick * 12.0) % 3) % 4;
+        std::swap(measured[a], measured[b]);
+        f.outlier = true;
       }
       const RigidFit fit = fit_rigid(std::span<const Vec3>(model.data(), n), std::span<const Vec3>(measured.data(), n));
       if (fit.ok) {
@@ -224,8 +247,8 @@ OtsModel::Frame OtsModel::measure(const TruthSample& at, const RigGeometry& rig)
         f.reason |= OtsHidden::line_of_sight;  // the seen spheres do not fix a pose
       }
     } else {
-      const double st = params_.pose_orientation_sigma_deg * kRadPerDeg;
-      const double sp = params_.pose_position_sigma_mm * 1e-3;
+      const double st = params_.pose_orientation_sigma_deg * kRadPerDeg * blur;
+      const double sp = params_.pose_position_sigma_mm * 1e-3 * blur;
       s.q_OM = same_hemisphere((so3::exp_quat(st * Vec3(w[0], w[1], w[2])) * at.q_OM).normalized(), at.q_OM);
       s.p_OM_O = at.p_OM_O + sp * Vec3(w[3], w[4], w[5]);
     }

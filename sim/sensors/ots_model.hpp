@@ -67,6 +67,21 @@ struct OtsParams {
   double arrival_jitter_s = 0.001;    // 1 sigma
   double timestamp_jitter_s = 0.0;    // 1 sigma
 
+  // A real rig's errors beyond the still-marker noise (all 0 on the paper's rig):
+  // - motion blur: the FLE (or the pose noise) grows with the marker's angular speed |w| during
+  //   the exposure, sigma(w) = sigma (1 + motion_noise_per_rad_s |w|) (issue 11's replay measures
+  //   this growth on BROAD: the OTS share of the residuals rises with the speed);
+  // - outliers: with this probability per frame that sees all four spheres, two spheres' centres
+  //   are matched to each other's model points (a wrong correspondence) and the fit reports the
+  //   wrong pose it gives, still "visible" -- a filter must gate it;
+  // - three-sphere poses: with this probability per such frame, one sphere (chosen at random) is
+  //   not used, and the pose comes from the other three (noisier, spheres_seen = 3).
+  // Their draws come from their own sub-stream ("outliers", 3 uniforms per frame), so switching
+  // them on leaves every other number of a run unchanged.
+  double motion_noise_per_rad_s = 0.0;
+  double outlier_probability = 0.0;
+  double three_sphere_probability = 0.0;
+
   OcclusionParams occlusion;  // windows, drop-outs, measurement volume
 
   // Throws std::invalid_argument naming the field and value.
@@ -116,6 +131,7 @@ class OtsModel {
     OtsSample sample;
     OtsHidden reason = OtsHidden::visible;
     double fit_rms_m = 0.0;  // fiducial mode: residual RMS of the rigid fit
+    bool outlier = false;    // a wrong sphere correspondence made this pose (the tracker cannot tell)
   };
 
   // One frame exposed at the truth sample's time, with that sample's pose and LOS mask.
@@ -134,7 +150,7 @@ class OtsModel {
   OtsParams params_;
   Rng rng_;
   OcclusionModel occlusion_;
-  Rng noise_, timing_;
+  Rng noise_, timing_, outliers_;
   TimeNs last_arrival_ns_ = 0;
   bool any_arrival_ = false;
 };

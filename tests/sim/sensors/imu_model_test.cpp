@@ -308,6 +308,35 @@ TEST_CASE("Static poses without gaps give the dense stream of the same truth", "
   CHECK_THROWS_WITH(b.simulate_static(bad), Catch::Contains("time order"));
 }
 
+TEST_CASE("Sample-time jitter moves the stamps and not the readings", "[imu][real-rig]") {
+  ImuParams p;
+  ImuParams jittery = p;
+  jittery.timestamp_jitter_s = 0.5e-3;
+  ImuModel a(p, ImuId::I2, Rng::for_stream(3, 1, "imu2"));
+  ImuModel b(jittery, ImuId::I2, Rng::for_stream(3, 1, "imu2"));
+  const int n = 4000;
+  double sq = 0;
+  TimeNs prev = 0;
+  bool ordered = true, same_values = true;
+  for (int k = 1; k <= n; ++k) {
+    const TimeNs t = static_cast<TimeNs>(k) * 10'000'000;
+    const Vec3 w(0.1, 0.0, -0.2), f(0, 0, kStandardGravity);
+    const ImuSample x = a.measure(t, w, f);
+    const ImuSample y = b.measure(t, w, f);
+    same_values = same_values && x.gyro_rad_s == y.gyro_rad_s && x.accel_m_s2 == y.accel_m_s2;
+    CHECK(x.t_ns == t);
+    const double d = static_cast<double>(y.t_ns - t);
+    sq += d * d;
+    ordered = ordered && (k == 1 || y.t_ns > prev);
+    prev = y.t_ns;
+  }
+  CHECK(same_values);
+  CHECK(ordered);
+  CHECK(std::sqrt(sq / n) == Approx(0.5e6).epsilon(0.05));  // ns; 4000 draws resolve sigma to ~1 %
+  jittery.timestamp_jitter_s = -1e-3;
+  CHECK_THROWS_WITH(ImuModel(jittery, ImuId::I2, Rng(1)), Catch::Contains("timestamp_jitter_s"));
+}
+
 TEST_CASE("Default accelerometer errors reproduce the paper's Table 2", "[imu][paper]") {
   // 60 static poses spread over the sphere, one reading each (as imu_model.cpp's derivation
   // assumes), RMS of |a| - g0 before and after removing the true DC bias, averaged (as RMS^2)

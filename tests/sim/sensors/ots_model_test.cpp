@@ -311,3 +311,74 @@ TEST_CASE("Truth interpolation between samples, and parameter validation", "[ots
   CHECK_THROWS_AS(predicted_covariance(OtsParams{}, scene.rig, Quat::Identity(), Vec3::Zero(), 0b0011),
                   std::invalid_argument);
 }
+
+TEST_CASE("Motion blur grows the noise with the marker's angular speed", "[ots][real-rig]") {
+  // sigma(w) = sigma (1 + k |w|): at 1 rad/s with k = 2 the whole covariance is 9 times the
+  // still marker's (the FLE scales as a whole). 3000 frames resolve a variance to ~3 %.
+  const AxisRotationScene scene;
+  OtsParams p = quiet_timing();
+  p.motion_noise_per_rad_s = 2.0;
+  TruthSample moving = paper_pose();
+  moving.omega_I2_I2 = Vec3(0.0, 0.6, 0.8);  // |w| = 1 rad/s
+  const auto still = monte_carlo_cov(p, paper_pose(), scene.rig, 3000, 21);
+  const auto blurred = monte_carlo_cov(p, moving, scene.rig, 3000, 21);
+  // Same seed, same draws: the sphere errors scale by 3 exactly, the fitted pose's to first order
+  // (the rigid fit is nonlinear at the 1e-4 level for errors of this size).
+  CHECK(blurred.trace() / still.trace() == Approx(9.0).epsilon(1e-3));
+  // And against the prediction for the still marker: the blur is on top of the model's figure.
+  const OtsCovariance c = predicted_covariance(p, scene.rig, paper_pose().q_OM, paper_pose().p_OM_O);
+  CHECK(still.topLeftCorner<3, 3>().trace() == Approx(c.theta_O.trace()).epsilon(0.08));
+  p.motion_noise_per_rad_s = -1.0;
+  CHECK_THROWS_WITH(OtsModel(p, Rng(1)), Catch::Contains("motion_noise_per_rad_s"));
+}
+
+TEST_CASE("Outlier frames come at their rate and leave the rest of the stream untouched", "[ots][real-rig]") {
+  const AxisRotationScene scene;
+  OtsParams clean = quiet_timing();
+  OtsParams dirty = clean;
+  dirty.outlier_probability = 0.1;
+  dirty.three_sphere_probability = 0.2;
+  OtsModel a(clean, Rng::for_stream(5, 0, "ots"));
+  OtsModel b(dirty, Rng::for_stream(5, 0, "ots"));
+  const TruthSample truth = paper_pose();
+  TruthSample at = truth;
+  const int n = 4000;
+  int outliers = 0, three = 0, same = 0;
+  double err_outlier_sq = 0, min_outlier_rms = 1e9;
+  double err_three_sq = 0, err_four_sq = 0;
+  int four = 0;
+  for (int k = 0; k < n; ++k) {
+    at.t_ns = static_cast<TimeNs>(k) * 50'000'000;
+    const OtsModel::Frame fa = a.measure(at, scene.rig);
+    const OtsModel::Frame fb = b.measure(at, scene.rig);
+    REQUIRE(fb.sample.visible);  // a tracker reports an outlier as a pose like any other
+    const double e = so3::angle_between(fb.sample.q_OM, truth.q_OM) * kDegPerRad;
+    if (fb.outlier) {
+      ++outliers;
+      // Two spheres swapped keep the centroid but not the shape: the fit's residual is millimetres
+      // (what a real tracker's error value would show, against 0.1 mm for a good frame) and the
+      // orientation is off by up to tens of degrees (nearly nothing for the marker's one pair
+      // that is close to a symmetry: the ambiguity that makes such mismatches happen).
+      err_outlier_sq += e * e;
+      min_outlier_rms = std::min(min_outlier_rms, fb.fit_rms_m);
+    } else if (fb.sample.spheres_seen == 3) {
+      ++three;
+      err_three_sq += e * e;
+    } else {
+      ++four;
+      err_four_sq += e * e;
+      // Frames with neither fault are the clean model's frames, bit for bit.
+      same += fb.sample.q_OM.coeffs() == fa.sample.q_OM.coeffs() && fb.sample.p_OM_O == fa.sample.p_OM_O;
+    }
+  }
+  // Three-sphere poses 20 % of frames; outliers 10 % of the rest (binomial sigmas ~0.6 %, 0.5 %).
+  CHECK(three / double(n) == Approx(0.2).margin(0.025));
+  CHECK(outliers / double(n - three) == Approx(0.1).margin(0.02));
+  CHECK(same == four);
+  CHECK(min_outlier_rms > 2e-3);
+  CHECK(std::sqrt(err_outlier_sq / outliers) > 50 * std::sqrt(err_four_sq / four));
+  // Three spheres fix the pose less well than four.
+  CHECK(std::sqrt(err_three_sq / three) > 1.1 * std::sqrt(err_four_sq / four));
+  dirty.outlier_probability = 1.5;
+  CHECK_THROWS_WITH(OtsModel(dirty, Rng(1)), Catch::Contains("outlier_probability"));
+}
