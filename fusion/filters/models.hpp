@@ -33,10 +33,25 @@ struct RotationStep {
 // Exp(phi) and Jr(phi) = I - (1 - cos th)/th^2 W + (th - sin th)/th^3 W^2 (W = hat(phi)) from one
 // sincos of th/2 (1 - cos th = 2 s^2, sin th = 2 s c); Taylor series below th = 1e-5, exact there
 // to 1e-20. The same values as so3::exp_quat and so3::right_jacobian, in one pass.
-inline void exp_and_right_jacobian(const Vec3& phi, Quat& dq, Mat3& Jr) {
+// long_series: below th = 0.1 rad (10 rad/s over a 100 Hz sample: nearly every IMU step) the four
+// coefficients come from their Taylor series in th^2 to degree 4 instead: no sqrt, sincos or
+// division on the step's critical path (the sincos call alone was ~100 instructions), and no
+// cancellation in th - sin th (the sincos form loses up to 1e-3 of (th - sin th)/th^3 near
+// th = 1e-5). The first omitted terms are below 3e-19 relative there: within a rounding of the exact
+// values (jacobian_test.cpp checks both branches). rotate_by_body_rate (eskf and gyro steps) uses
+// it; the paper filter's bias least squares (advance_bias_sensitivity) keeps the short series,
+// because it amplifies a one-rounding change to ~1e-11 in its figures and it is not on the step
+// budget.
+inline void exp_and_right_jacobian(const Vec3& phi, Quat& dq, Mat3& Jr, bool long_series = false) {
   const double th2 = phi.squaredNorm();
   double c, s_over_th, a, b;
-  if (th2 < 1e-10) {
+  if (long_series && th2 < 1e-2) {
+    const double t = th2;
+    c = 1.0 + t * (-1.0 / 8.0 + t * (1.0 / 384.0 + t * (-1.0 / 46080.0 + t * (1.0 / 10321920.0))));  // cos(th/2)
+    s_over_th = 0.5 + t * (-1.0 / 48.0 + t * (1.0 / 3840.0 + t * (-1.0 / 645120.0 + t * (1.0 / 185794560.0))));
+    a = 0.5 + t * (-1.0 / 24.0 + t * (1.0 / 720.0 + t * (-1.0 / 40320.0 + t * (1.0 / 3628800.0))));  // (1 - cos th)/th^2
+    b = 1.0 / 6.0 + t * (-1.0 / 120.0 + t * (1.0 / 5040.0 + t * (-1.0 / 362880.0 + t * (1.0 / 39916800.0))));
+  } else if (th2 < 1e-10) {
     c = 1.0 - th2 / 8.0;
     s_over_th = 0.5 - th2 / 48.0;
     a = 0.5 - th2 / 24.0;
@@ -55,14 +70,17 @@ inline void exp_and_right_jacobian(const Vec3& phi, Quat& dq, Mat3& Jr) {
   Jr.diagonal().array() += 1.0 - b * th2;
 }
 
+// A is taken from the step's start: R_OM(t + dt) Jr(phi) = R_OM(t) Exp(phi) Jr(phi) = R_OM(t) Jr(phi)^T
+// (Exp(phi) Jr(phi) = Jl(phi) = Jr(phi)^T), so it does not wait for the new quaternion to be
+// formed and normalised (the two chains run side by side; the same A to rounding).
 inline RotationStep rotate_by_body_rate(const Quat& q_OM, const Mat3& R_MI2, const Vec3& omega_I2, double dt) {
   const Vec3 phi = R_MI2 * omega_I2 * dt;
   Quat dq;
   Mat3 Jr;
-  exp_and_right_jacobian(phi, dq, Jr);
+  exp_and_right_jacobian(phi, dq, Jr, /*long_series=*/true);
   RotationStep out;
   out.q_OM = (q_OM * dq).normalized();
-  out.A = out.q_OM.toRotationMatrix() * (Jr * (R_MI2 * dt));
+  out.A = q_OM.toRotationMatrix() * (Jr.transpose() * (R_MI2 * dt));
   return out;
 }
 

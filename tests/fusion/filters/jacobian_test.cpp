@@ -57,6 +57,40 @@ TEST_CASE("rotate_by_body_rate: A is the O-frame error's sensitivity to a rate e
   CHECK(jacobian_mismatch(Ja, Jn) < kTol);
 }
 
+TEST_CASE("exp_and_right_jacobian: the long series (th < 0.1), the short one and sincos agree with so3", "[filters][jacobian]") {
+  // Both sides of the th^2 = 1e-2 switch, and the small angles an IMU step at rest gives.
+  const Vec3 axis = Vec3(0.3, -0.8, 0.52).normalized();
+  for (const double th : {0.0, 1e-9, 3e-6, 1e-5, 2e-5, 1e-3, 0.05, 0.0999999, 0.1, 0.1000001, 0.4, 2.0}) {
+    for (const bool long_series : {false, true}) {
+      const Vec3 phi = th * axis;
+      Quat dq;
+      Mat3 Jr;
+      models::exp_and_right_jacobian(phi, dq, Jr, long_series);
+      INFO("th = " << th << ", long_series = " << long_series);
+      CHECK((dq.coeffs() - so3::exp_quat(phi).coeffs()).cwiseAbs().maxCoeff() < 1e-15);
+      CHECK((Jr - so3::right_jacobian(phi)).cwiseAbs().maxCoeff() < 1e-14);
+      CHECK(std::abs(dq.norm() - 1.0) < 1e-15);
+    }
+  }
+}
+
+TEST_CASE("rotate_by_body_rate: A is right beyond the series branch too (th > 0.1)", "[filters][jacobian]") {
+  struct X {
+    Quat q;
+    Vec3 w;
+  };
+  const X x{kX.q, kGyro};
+  const double dt = 0.2;  // |phi| ~ 0.26 rad
+  const auto f = [&](const X& v) { return models::rotate_by_body_rate(v.q, kR_MI2, v.w, dt).q_OM; };
+  const auto plus = [](const X& v, const Eigen::VectorXd& d) {
+    return X{(so3::exp_quat(d.head<3>()) * v.q).normalized(), v.w + d.tail<3>()};
+  };
+  const Eigen::MatrixXd Jn = numerical_jacobian(x, 6, f, plus, rot_minus);
+  Eigen::MatrixXd Ja(3, 6);
+  Ja << Mat3::Identity(), models::rotate_by_body_rate(x.q, kR_MI2, x.w, dt).A;
+  CHECK(jacobian_mismatch(Ja, Jn) < kTol);
+}
+
 TEST_CASE("eskf prediction: F has rows (I, B) and (0, I) with B = A (J_omega_bias, J_omega_scale)",
           "[filters][jacobian]") {
   const double dt = 0.01;
