@@ -54,7 +54,8 @@ void GyroFilter::predict(const ImuSample& imu) {
   const models::RotationStep step = models::rotate_by_body_rate(q_OM_, R_MI2_, omega, dt);
   q_OM_ = step.q_OM;
   // The bias is not estimated, but its error drives the orientation error: same F as the eskf.
-  const Eigen::Matrix<double, 3, 3> B = step.A * models::J_omega_bias(Vec3::Zero());
+  // B = A J_omega_bias(s = 0) = -A (models::J_omega_bias), without the product by -I.
+  const Mat3 B = -step.A;
   detail::propagate_error_covariance<6>(P_, B, (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * dt, bias_psd_ * dt, 0.0, P_);
   ++diag_.predictions;
   if (!q_OM_.coeffs().allFinite() || !P_.allFinite()) {
