@@ -71,7 +71,7 @@ typename EskfFilterT<N>::Entry& EskfFilterT<N>::push() {
   if (count_ < capacity_) {
     ++count_;
   } else {
-    head_ = (head_ + 1) % capacity_;
+    head_ = slot(1);
   }
   return at(count_ - 1);
 }
@@ -132,10 +132,23 @@ void EskfFilterT<N>::propagate(const State& from, const Vec3& gyro_I2, double dt
 // measured from the corrected q: Exp(dtheta_new) = Exp(dtheta_old) Exp(-dtheta)).
 template <int N>
 typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H,
-                                                                     const Vec3& r, const Mat3& R, double gate,
-                                                                     double& nis, double robust_nis) {
-  const Eigen::Matrix<double, N, 3> PHt = small_product(x.P, H.transpose());
-  const Mat3 S = small_product(H, PHt) + R;
+                                                                     HShape shape, const Vec3& r, const Mat3& R,
+                                                                     double gate, double& nis, double robust_nis) {
+  constexpr int M = N - 3;
+  Eigen::Matrix<double, N, 3> PHt;
+  Mat3 HPHt;
+  if (shape == HShape::kIdentityTheta) {
+    // H = [I, H_rest]: P H^T = P_left + P_right H_rest^T, H P H^T = (P H^T)_top + H_rest (P H^T)_bottom.
+    const Eigen::Matrix<double, 3, M> H_rest = H.template rightCols<M>();
+    PHt = x.P.template leftCols<3>() + small_product(x.P.template rightCols<M>(), H_rest.transpose());
+    HPHt = PHt.template topRows<3>() + small_product(H_rest, PHt.template bottomRows<M>());
+  } else {
+    // H = [H_theta, 0]: P H^T = P_left H_theta^T, H P H^T = H_theta (P H^T)_top.
+    const Mat3 H_theta = H.template leftCols<3>();
+    PHt = small_product(x.P.template leftCols<3>(), H_theta.transpose());
+    HPHt = H_theta * PHt.template topRows<3>();
+  }
+  const Mat3 S = HPHt + R;
   detail::Cholesky3 chol;
   if (!chol.compute(S)) {
     ++diag_.numerical_repairs;
@@ -150,11 +163,14 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   const Eigen::Matrix<double, N, 3> K = chol.solve<N>(PHt.transpose()).transpose() / f;
   const VecN dx = K * r;
   // Joseph form with (I - K H) applied in factored form: X = (I - K H) P = P - K (P H^T)^T, then
-  // X (I - K H)^T = X - (X H^T) K^T. Same products, a third fewer flops than forming I - K H.
+  //   X (I - K H)^T + K R K^T = X - (X H^T - K R) K^T,  X H^T = P H^T - K (H P H^T)^T,
+  // so P = X - D K^T with D = P H^T - K ((H P H^T)^T + R). The same expression for any K (it uses
+  // only P = P^T), with the products of the N x N X by H^T and of K R by K^T left out: about half
+  // the flops of forming X H^T, K R and two N x N outer products.
+  const Mat3 Rk = f > 1.0 ? Mat3(R + (f - 1.0) * S) : R;
   const MatN X = x.P - small_product(K, PHt.transpose());
-  const Eigen::Matrix<double, N, 3> XHt = small_product(X, H.transpose());
-  const Eigen::Matrix<double, N, 3> KR = f > 1.0 ? Eigen::Matrix<double, N, 3>(K * (R + (f - 1.0) * S)) : Eigen::Matrix<double, N, 3>(K * R);
-  x.P = X - small_product(XHt, K.transpose()) + small_product(KR, K.transpose());
+  const Eigen::Matrix<double, N, 3> D = PHt - small_product(K, Mat3(HPHt.transpose() + Rk));
+  x.P = X - small_product(D, K.transpose());
 
   const Vec3 dtheta = dx.template head<3>();
   x.q_OM = (so3::exp_quat(dtheta) * x.q_OM).normalized();
@@ -214,7 +230,7 @@ bool EskfFilterT<N>::apply_tilt(Entry& e) {
   H.template leftCols<3>() = tp.H_theta;
   const Vec3 r = tp.z_O - tp.h_O;
   double nis = 0.0;
-  return kalman_update(e.x, H, r, Mat3::Identity() * var, tilt_gate_, nis) == UpdateResult::kAccepted;
+  return kalman_update(e.x, H, HShape::kThetaOnly, r, Mat3::Identity() * var, tilt_gate_, nis) == UpdateResult::kAccepted;
 }
 
 template <int N>
@@ -367,8 +383,11 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   const models::RotationStep pred = models::rotate_by_body_rate(e.x.q_OM, mounting(e.x), omega, tau);
   Eigen::Matrix<double, 3, N> H;
   H.template leftCols<3>().setIdentity();
-  H.template block<3, 3>(0, 3) = pred.A * models::J_omega_bias(e.x.s);
-  if constexpr (N >= 9) H.template block<3, 3>(0, 6) = pred.A * models::J_omega_scale(gyro, e.x.b);
+  // A J_omega_bias = -A diag(1 - s), A J_omega_scale = -A diag(gyro - b) (models.hpp): column
+  // scalings, the same values as the products with the dense diagonal matrices (whose other terms
+  // are exact zeros) in a third of the operations.
+  H.template block<3, 3>(0, 3) = -pred.A * (Vec3::Ones() - e.x.s).asDiagonal();
+  if constexpr (N >= 9) H.template block<3, 3>(0, 6) = -pred.A * (gyro - e.x.b).asDiagonal();
   if constexpr (N == 12) H.template block<3, 3>(0, 9) = -pred.A * so3::hat(omega);
   const Vec3 r = so3::log(q_z * pred.q_OM.conjugate());
   // Adaptive option (covariance matching, Mehra / Sage-Husa with forgetting): the OTS noise is the
@@ -393,7 +412,7 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   R.diagonal().array() += extra;
 
   double nis = 0.0;
-  const UpdateResult res = kalman_update(e.x, H, r, R, gate_, nis, robust_nis_);
+  const UpdateResult res = kalman_update(e.x, H, HShape::kIdentityTheta, r, R, gate_, nis, robust_nis_);
   diag_.last_nis = nis;
   diag_.last_nis_dof = 3;
   if (res == UpdateResult::kAccepted) {
@@ -441,8 +460,12 @@ template <int N>
 void EskfFilterT<N>::check_health(int i) {
   State& x = at(i).x;
   if (!x.initialised) return;
-  if (detail::all_finite(x.q_OM.coeffs()) && detail::all_finite(x.b) && detail::all_finite(x.s) && detail::all_finite(x.m) &&
-      detail::all_finite(x.P) && (x.P.diagonal().array() > 0.0).all())
+  // s and m are estimated only with N >= 9 / N == 12; otherwise they stay the zeros initialise() set.
+  bool calibration_finite = true;
+  if constexpr (N >= 9) calibration_finite = detail::all_finite(x.s);
+  if constexpr (N == 12) calibration_finite = calibration_finite && detail::all_finite(x.m);
+  if (detail::all_finite(x.q_OM.coeffs()) && detail::all_finite(x.b) && calibration_finite && detail::all_finite(x.P) &&
+      (x.P.diagonal().array() > 0.0).all())
     return;
   // Non-finite or indefinite: nothing downstream can use this state. Forget the history so the
   // next visible OTS frame starts over.

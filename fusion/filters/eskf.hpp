@@ -78,16 +78,25 @@ class EskfFilterT final : public Filter {
     State x;
   };
   enum class UpdateResult { kAccepted, kGated, kFailed };
+  // The two shapes of H: the OTS orientation's H = [I, H_rest] and the tilt's H = [H_theta, 0].
+  // kalman_update forms P H^T and H P H^T from the non-trivial blocks only (half the products).
+  enum class HShape { kIdentityTheta, kThetaOnly };
 
-  Entry& at(int i) { return ring_[static_cast<std::size_t>((head_ + i) % capacity_)]; }
-  const Entry& at(int i) const { return ring_[static_cast<std::size_t>((head_ + i) % capacity_)]; }
+  // The i-th oldest entry, 0 <= i < count_ <= capacity_: head_ + i < 2 capacity_, so one
+  // conditional subtraction wraps it (an integer division per access cost ~5% of a predict step).
+  int slot(int i) const {
+    const int k = head_ + i;
+    return k < capacity_ ? k : k - capacity_;
+  }
+  Entry& at(int i) { return ring_[static_cast<std::size_t>(slot(i))]; }
+  const Entry& at(int i) const { return ring_[static_cast<std::size_t>(slot(i))]; }
   Entry& push();
   void propagate(const State& from, const Vec3& gyro_I2, double dt_s, State& to) const;
   Mat3 mounting(const State& x) const {
     if constexpr (N == 12) return R_MI2_ * so3::exp(x.m);
     return R_MI2_;
   }
-  UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, const Vec3& r, const Mat3& R, double gate,
+  UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, HShape shape, const Vec3& r, const Mat3& R, double gate,
                              double& nis, double robust_nis = 0.0);
   bool apply_tilt(Entry& e);
   void try_tilt_at_newest();
