@@ -109,11 +109,14 @@ class Cholesky3 {
   double i00_ = 1, i11_ = 1, i22_ = 1;  // reciprocals of the diagonal
 };
 
-// M = (M + M^T) / 2 without the aliasing of M = 0.5 * (M + M.transpose()).
+// M = (M + M^T) / 2 in place, pair by pair: the same values as 0.5 * (M + M.transpose())
+// (addition commutes exactly) without that expression's temporary copy, in half the operations.
 template <class Derived>
 void symmetrize(Eigen::MatrixBase<Derived>& M) {
-  const typename Derived::PlainObject S = 0.5 * (M + M.transpose());
-  M = S;
+  for (Eigen::Index j = 0; j < M.cols(); ++j) {
+    M(j, j) = 0.5 * (M(j, j) + M(j, j));
+    for (Eigen::Index i = j + 1; i < M.rows(); ++i) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
+  }
 }
 
 // All entries finite (one reduction: a NaN or an infinity survives the sum).
