@@ -173,16 +173,22 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   x.P = X - small_product(D, K.transpose());
 
   const Vec3 dtheta = dx.template head<3>();
-  x.q_OM = (so3::exp_quat(dtheta) * x.q_OM).normalized();
+  x.q_OM = (models::exp_quat_small(dtheta) * x.q_OM).normalized();
   x.b += dx.template segment<3>(3);
   if constexpr (N >= 9) x.s += dx.template segment<3>(6);
   if constexpr (N == 12) x.m += dx.template segment<3>(9);
 
-  const Mat3 G = Mat3::Identity() + 0.5 * so3::hat(dtheta);
-  const Eigen::Matrix<double, 3, N> top = G * x.P.template topRows<3>();
-  x.P.template topRows<3>() = top;
-  const Eigen::Matrix<double, N, 3> left = x.P.template leftCols<3>() * G.transpose();
-  x.P.template leftCols<3>() = left;
+  // P <- G P G^T on the orientation rows and columns, with G y = y + h x y (h = dtheta / 2): cross
+  // products instead of two 3 x 3 by 3 x N products with the mostly-known G.
+  const Vec3 h = 0.5 * dtheta;
+  for (int j = 0; j < N; ++j) {
+    const Vec3 y = x.P.template block<3, 1>(0, j);
+    x.P.template block<3, 1>(0, j) = y + h.cross(y);
+  }
+  for (int i = 0; i < N; ++i) {
+    const Vec3 y = x.P.template block<1, 3>(i, 0).transpose();
+    x.P.template block<1, 3>(i, 0) = (y + h.cross(y)).transpose();
+  }
   detail::symmetrize(x.P);
   return UpdateResult::kAccepted;
 }

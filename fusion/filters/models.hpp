@@ -30,27 +30,43 @@ struct RotationStep {
   Quat q_OM;
   Mat3 A;  // J_theta_omegaI2 [s]
 };
+// Taylor series in t = th^2 to degree 4 (Horner), for th < 0.1 rad: the first omitted terms are
+// below 3e-19 relative, so each is within a rounding of the exact value (exp_and_right_jacobian).
+namespace series {
+constexpr double kMaxTh2 = 1e-2;
+inline double cos_half(double t) {  // cos(th/2)
+  return 1.0 + t * (-1.0 / 8.0 + t * (1.0 / 384.0 + t * (-1.0 / 46080.0 + t * (1.0 / 10321920.0))));
+}
+inline double sin_half_over_th(double t) {  // sin(th/2)/th
+  return 0.5 + t * (-1.0 / 48.0 + t * (1.0 / 3840.0 + t * (-1.0 / 645120.0 + t * (1.0 / 185794560.0))));
+}
+inline double one_minus_cos_over_th2(double t) {  // (1 - cos th)/th^2
+  return 0.5 + t * (-1.0 / 24.0 + t * (1.0 / 720.0 + t * (-1.0 / 40320.0 + t * (1.0 / 3628800.0))));
+}
+inline double th_minus_sin_over_th3(double t) {  // (th - sin th)/th^3
+  return 1.0 / 6.0 + t * (-1.0 / 120.0 + t * (1.0 / 5040.0 + t * (-1.0 / 362880.0 + t * (1.0 / 39916800.0))));
+}
+}  // namespace series
+
 // Exp(phi) and Jr(phi) = I - (1 - cos th)/th^2 W + (th - sin th)/th^3 W^2 (W = hat(phi)) from one
 // sincos of th/2 (1 - cos th = 2 s^2, sin th = 2 s c); Taylor series below th = 1e-5, exact there
 // to 1e-20. The same values as so3::exp_quat and so3::right_jacobian, in one pass.
 // long_series: below th = 0.1 rad (10 rad/s over a 100 Hz sample: nearly every IMU step) the four
-// coefficients come from their Taylor series in th^2 to degree 4 instead: no sqrt, sincos or
+// coefficients come from their Taylor series (namespace series) instead: no sqrt, sincos or
 // division on the step's critical path (the sincos call alone was ~100 instructions), and no
 // cancellation in th - sin th (the sincos form loses up to 1e-3 of (th - sin th)/th^3 near
-// th = 1e-5). The first omitted terms are below 3e-19 relative there: within a rounding of the exact
-// values (jacobian_test.cpp checks both branches). rotate_by_body_rate (eskf and gyro steps) uses
+// th = 1e-5); jacobian_test.cpp checks every branch. rotate_by_body_rate (eskf and gyro steps) uses
 // it; the paper filter's bias least squares (advance_bias_sensitivity) keeps the short series,
 // because it amplifies a one-rounding change to ~1e-11 in its figures and it is not on the step
 // budget.
 inline void exp_and_right_jacobian(const Vec3& phi, Quat& dq, Mat3& Jr, bool long_series = false) {
   const double th2 = phi.squaredNorm();
   double c, s_over_th, a, b;
-  if (long_series && th2 < 1e-2) {
-    const double t = th2;
-    c = 1.0 + t * (-1.0 / 8.0 + t * (1.0 / 384.0 + t * (-1.0 / 46080.0 + t * (1.0 / 10321920.0))));  // cos(th/2)
-    s_over_th = 0.5 + t * (-1.0 / 48.0 + t * (1.0 / 3840.0 + t * (-1.0 / 645120.0 + t * (1.0 / 185794560.0))));
-    a = 0.5 + t * (-1.0 / 24.0 + t * (1.0 / 720.0 + t * (-1.0 / 40320.0 + t * (1.0 / 3628800.0))));  // (1 - cos th)/th^2
-    b = 1.0 / 6.0 + t * (-1.0 / 120.0 + t * (1.0 / 5040.0 + t * (-1.0 / 362880.0 + t * (1.0 / 39916800.0))));
+  if (long_series && th2 < series::kMaxTh2) {
+    c = series::cos_half(th2);
+    s_over_th = series::sin_half_over_th(th2);
+    a = series::one_minus_cos_over_th2(th2);
+    b = series::th_minus_sin_over_th3(th2);
   } else if (th2 < 1e-10) {
     c = 1.0 - th2 / 8.0;
     s_over_th = 0.5 - th2 / 48.0;
@@ -68,6 +84,15 @@ inline void exp_and_right_jacobian(const Vec3& phi, Quat& dq, Mat3& Jr, bool lon
   // W^2 = phi phi^T - th^2 I.
   Jr = b * (phi * phi.transpose()) - a * so3::hat(phi);
   Jr.diagonal().array() += 1.0 - b * th2;
+}
+
+// so3::exp_quat with the long series below th = 0.1 rad (no sincos call, sqrt or division): the
+// eskf's injection of an update's small dtheta. The sincos form beyond.
+inline Quat exp_quat_small(const Vec3& phi) {
+  const double th2 = phi.squaredNorm();
+  if (!(th2 < series::kMaxTh2)) return so3::exp_quat(phi);
+  const double s_over_th = series::sin_half_over_th(th2);
+  return Quat(series::cos_half(th2), s_over_th * phi.x(), s_over_th * phi.y(), s_over_th * phi.z());
 }
 
 // A is taken from the step's start: R_OM(t + dt) Jr(phi) = R_OM(t) Exp(phi) Jr(phi) = R_OM(t) Jr(phi)^T

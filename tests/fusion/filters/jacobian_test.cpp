@@ -71,6 +71,7 @@ TEST_CASE("exp_and_right_jacobian: the long series (th < 0.1), the short one and
       CHECK((Jr - so3::right_jacobian(phi)).cwiseAbs().maxCoeff() < 1e-14);
       CHECK(std::abs(dq.norm() - 1.0) < 1e-15);
     }
+    CHECK((models::exp_quat_small(th * axis).coeffs() - so3::exp_quat(th * axis).coeffs()).cwiseAbs().maxCoeff() < 1e-15);
   }
 }
 
