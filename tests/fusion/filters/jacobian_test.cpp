@@ -61,16 +61,21 @@ TEST_CASE("exp_and_right_jacobian: the long series (th < 0.1), the short one and
   // Both sides of the th^2 = 1e-2 switch, and the small angles an IMU step at rest gives.
   const Vec3 axis = Vec3(0.3, -0.8, 0.52).normalized();
   for (const double th : {0.0, 1e-9, 3e-6, 1e-5, 2e-5, 1e-3, 0.05, 0.0999999, 0.1, 0.1000001, 0.4, 2.0}) {
-    for (const bool long_series : {false, true}) {
-      const Vec3 phi = th * axis;
-      Quat dq;
-      Mat3 Jr;
-      models::exp_and_right_jacobian(phi, dq, Jr, long_series);
-      INFO("th = " << th << ", long_series = " << long_series);
+    const Vec3 phi = th * axis;
+    Quat dq_short, dq_long;
+    Mat3 Jr_short, Jr_long;
+    models::exp_and_right_jacobian(phi, dq_short, Jr_short, false);
+    models::exp_and_right_jacobian(phi, dq_long, Jr_long, true);
+    INFO("th = " << th);
+    // The two forms agree to a rounding; so3::right_jacobian computes 1 - cos th directly and
+    // loses up to ~1e-11 to cancellation near th = 1e-5, hence its looser bound.
+    CHECK((Jr_long - Jr_short).cwiseAbs().maxCoeff() < 1e-15);
+    CHECK((dq_long.coeffs() - dq_short.coeffs()).cwiseAbs().maxCoeff() < 1e-15);
+    for (const Quat& dq : {dq_short, dq_long}) {
       CHECK((dq.coeffs() - so3::exp_quat(phi).coeffs()).cwiseAbs().maxCoeff() < 1e-15);
-      CHECK((Jr - so3::right_jacobian(phi)).cwiseAbs().maxCoeff() < 1e-14);
       CHECK(std::abs(dq.norm() - 1.0) < 1e-15);
     }
+    for (const Mat3& Jr : {Jr_short, Jr_long}) CHECK((Jr - so3::right_jacobian(phi)).cwiseAbs().maxCoeff() < 1e-10);
     CHECK((models::exp_quat_small(th * axis).coeffs() - so3::exp_quat(th * axis).coeffs()).cwiseAbs().maxCoeff() < 1e-15);
   }
 }
