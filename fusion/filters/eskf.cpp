@@ -236,7 +236,8 @@ bool EskfFilterT<N>::apply_tilt(Entry& e) {
   H.template leftCols<3>() = tp.H_theta;
   const Vec3 r = tp.z_O - tp.h_O;
   double nis = 0.0;
-  return kalman_update(e.x, H, HShape::kThetaOnly, r, Mat3::Identity() * var, tilt_gate_, nis) == UpdateResult::kAccepted;
+  return kalman_update(e.x, H, HShape::kThetaOnly, r, Mat3::Identity() * var, tilt_gate_, nis) ==
+         UpdateResult::kAccepted;
 }
 
 template <int N>

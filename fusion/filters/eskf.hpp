@@ -96,8 +96,8 @@ class EskfFilterT final : public Filter {
     if constexpr (N == 12) return R_MI2_ * so3::exp(x.m);
     return R_MI2_;
   }
-  UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, HShape shape, const Vec3& r, const Mat3& R, double gate,
-                             double& nis, double robust_nis = 0.0);
+  UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, HShape shape, const Vec3& r, const Mat3& R,
+                             double gate, double& nis, double robust_nis = 0.0);
   bool apply_tilt(Entry& e);
   void try_tilt_at_newest();
   void apply_ots(const OtsSample& ots);

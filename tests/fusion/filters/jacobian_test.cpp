@@ -57,7 +57,8 @@ TEST_CASE("rotate_by_body_rate: A is the O-frame error's sensitivity to a rate e
   CHECK(jacobian_mismatch(Ja, Jn) < kTol);
 }
 
-TEST_CASE("exp_and_right_jacobian: the long series (th < 0.1), the short one and sincos agree with so3", "[filters][jacobian]") {
+TEST_CASE("exp_and_right_jacobian: the long series (th < 0.1), the short one and sincos agree with so3",
+          "[filters][jacobian]") {
   // Both sides of the th^2 = 1e-2 switch, and the small angles an IMU step at rest gives.
   const Vec3 axis = Vec3(0.3, -0.8, 0.52).normalized();
   for (const double th : {0.0, 1e-9, 3e-6, 1e-5, 2e-5, 1e-3, 0.05, 0.0999999, 0.1, 0.1000001, 0.4, 2.0}) {
@@ -76,7 +77,8 @@ TEST_CASE("exp_and_right_jacobian: the long series (th < 0.1), the short one and
       CHECK(std::abs(dq.norm() - 1.0) < 1e-15);
     }
     for (const Mat3& Jr : {Jr_short, Jr_long}) CHECK((Jr - so3::right_jacobian(phi)).cwiseAbs().maxCoeff() < 1e-10);
-    CHECK((models::exp_quat_small(th * axis).coeffs() - so3::exp_quat(th * axis).coeffs()).cwiseAbs().maxCoeff() < 1e-15);
+    const Quat q_small = models::exp_quat_small(phi);
+    CHECK((q_small.coeffs() - so3::exp_quat(phi).coeffs()).cwiseAbs().maxCoeff() < 1e-15);
   }
 }
 
