@@ -1,4 +1,5 @@
-// Speed of one filter step (targets: eskf predict <= 150 ns, update <= 400 ns; paper comparable).
+// Speed of one filter step (targets: eskf predict <= 90 ns, update <= 250 ns; gyro predict <= 40 ns;
+// paper comparable).
 // Steady state: a still marker, gyro = bias + noise, OTS = truth + 0.12 deg noise, taken from
 // precomputed tables so that the timed loop holds nothing but filter calls. Update costs are
 // timed around the update() call alone (manual time; the clock read adds ~20-30 ns).
