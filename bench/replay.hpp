@@ -33,6 +33,7 @@
 #include "bench/json.hpp"
 #include "bench/real_rig.hpp"
 #include "bench/recording_io.hpp"
+#include "bench/replay_calibration.hpp"
 #include "bench/report.hpp"
 #include "bench/scenario.hpp"
 #include "fusion/filter.hpp"
@@ -91,25 +92,7 @@ struct Recording {
 // stream has no IMU2 sample or the OTS no visible frame.
 Recording read_recording(const RecordingFiles& files);
 
-// What the user's rig looked like before tracking: the calibration the filters are given and
-// the start-up rest. From a small YAML file (keys in scenarios/README.md, "Replay calibration"),
-// or `otsimu calibrate SCENARIO`'s calibration.json (its `estimate` mapping), or defaults.
-struct ReplayCalibration {
-  FusionCalibration fusion;           // gyro_bias_I2 is measured over the rest by replay()
-  std::optional<double> rest_s;       // start-up rest from t0 [s]
-  std::optional<double> ots_orientation_sigma_deg;  // the filters' OTS noise, 1 sigma per axis
-  std::optional<double> instrument_length_mm;
-  bool tip_given = false;             // fusion.p_MT_M came from the file (e.g. `otsimu pivot`)
-  std::string source = "defaults";    // the file, or "defaults"
-  std::vector<std::string> defaulted;  // keys not given (identity / zero used)
-};
-// Throws ConfigError (file:line:column: key: message).
-ReplayCalibration load_replay_calibration(const std::filesystem::path& file);
-// The calibration keys of that file for `c` (q_MI2_wxyz, q_OI1_wxyz, accel_bias_I*_m_s2,
-// tip_offset_mm), numbers that read back exactly; load_replay_calibration's inverse for them.
-Json replay_calibration_keys(const FusionCalibration& c);
-// The tip offset of `otsimu pivot --out DIR`'s pivot.yaml (tip_offset_mm) [m].
-Vec3 load_pivot_tip(const std::filesystem::path& file);
+// The calibration files (ReplayCalibration, load_replay_calibration, load_pivot_tip): bench/replay_calibration.hpp.
 
 struct ReplaySettings {
   std::vector<std::pair<double, double>> occlude_s;  // [start, end) from t0 [s], at least one
