@@ -12,6 +12,13 @@ endif()
 option(OTSIMU_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OTSIMU_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(OTSIMU_BUILD_BENCHMARKS "Build the Google Benchmark speed checks" ON)
+# libFuzzer harnesses (fuzz/): the libraries instrumented for coverage, ASan and UBSan; no tests,
+# no CLI, no benchmarks. Clang only (libFuzzer is part of clang).
+option(OTSIMU_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang only) instead of the tests and the CLI" OFF)
+if(OTSIMU_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "OTSIMU_FUZZ=ON needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: configure with "
+    "-DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14")
+endif()
 
 include(cmake/OtsimuWarnings.cmake)
 
@@ -35,6 +42,13 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 
 # Paths the binaries need at run time (models, scenarios, the shared recordings for tests).
 set(OTSIMU_SOURCE_DIR "${PROJECT_SOURCE_DIR}")
+
+# The fuzz build compiles only the loaders (fuzz/CMakeLists.txt), not the libraries below.
+if(OTSIMU_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 # Folder = library target; the link graph is the dependency direction of DESIGN.md section 2:
 #   fusion (Eigen) <- sensors (Eigen) <- sim (MuJoCo) <- bench (everything)

@@ -1,0 +1,3 @@
+name: bad_value
+ots:
+  latency_ms: fast

@@ -1,0 +1,2 @@
+name: malformed
+motion: {type: sine, amplitude_deg: [1, 2

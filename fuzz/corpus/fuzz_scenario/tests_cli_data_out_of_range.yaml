@@ -1,0 +1,3 @@
+name: out_of_range
+motion:
+  amplitude_deg: -3

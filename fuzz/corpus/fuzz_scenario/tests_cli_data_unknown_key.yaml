@@ -1,0 +1,3 @@
+name: typo
+occlusion:
+  acumulate_s: 5
