@@ -593,6 +593,19 @@ class JsonParser {
       if (static_cast<unsigned char>(c) < 0x20) {
         fail("unescaped " + describe_here() + " in a string");
       }
+      if (static_cast<unsigned char>(c) >= 0x80) {
+        // RFC 8259 section 8.1: JSON text is UTF-8. Ill-formed bytes would be written back as
+        // U+FFFD (append_json_string), so the file read would not be the file written.
+        const std::size_t n = utf8_length(text_, pos_);
+        if (n == 0) {
+          static constexpr char kHex[] = "0123456789abcdef";
+          const auto b = static_cast<unsigned char>(c);
+          fail(std::string("a string that is not UTF-8 (byte 0x") + kHex[b >> 4] + kHex[b & 15] + ")");
+        }
+        out.append(text_.substr(pos_, n));
+        pos_ += n;
+        continue;
+      }
       if (c != '\\') {
         out += c;
         ++pos_;

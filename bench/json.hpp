@@ -111,8 +111,8 @@ class Json {
   // Text. indent > 0: pretty printed with that many spaces per level, short arrays of scalars on
   // one line; indent == 0: compact. Ends without a newline.
   std::string dump(int indent = 2) const;
-  // Strict RFC 8259 parsing (no comments, no trailing commas, no duplicate keys, no NaN). Errors
-  // carry `source_name`, line and column.
+  // Strict RFC 8259 parsing (no comments, no trailing commas, no duplicate keys, no NaN, no
+  // bytes that are not UTF-8). Errors carry `source_name`, line and column.
   static Json parse(std::string_view text, const std::string& source_name = "<string>");
   // Reads and parses a file; a missing file is a JsonParseError naming it (line 0).
   static Json load_file(const std::filesystem::path& path);

@@ -173,3 +173,20 @@ TEST_CASE("Strings that are not UTF-8 are written as valid UTF-8", "[json]") {
   CHECK(Json(ok).dump() == "\"" + ok + "\"");
   CHECK(Json::parse(Json(std::string("x\xff")).dump()).as_string() == "x\xef\xbf\xbd");
 }
+
+TEST_CASE("Text that is not UTF-8 is a parse error naming where (RFC 8259 section 8.1)", "[json]") {
+  // Found by fuzz/fuzz_json: a key with the bytes 9c 96 parsed, then dumped as U+FFFD, so the
+  // document read back was another one. Strict parsing refuses it at the first bad byte.
+  JsonParseError e = parse_error([] { Json::parse("{\n \"\x9c\x96" "as\": 1}", "b.json"); });
+  CHECK(e.line() == 2);
+  CHECK(e.column() == 3);
+  CHECK(e.message() == "a string that is not UTF-8 (byte 0x9c)");
+  e = parse_error([] { Json::parse("[\"ok \xc3\xa9, cut \xc3\"]"); });
+  CHECK(e.column() == 14);
+  CHECK(e.message() == "a string that is not UTF-8 (byte 0xc3)");
+  // Overlong and surrogate encodings are not UTF-8 either.
+  CHECK_THROWS_AS(Json::parse("\"\xc0\xaf\""), JsonParseError);
+  CHECK_THROWS_AS(Json::parse("\"\xed\xa0\x80\""), JsonParseError);
+  CHECK(Json::parse("\"\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80\"").as_string() ==
+        "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80");
+}
