@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <system_error>
 
 #include "bench/yaml_strict.hpp"
 
@@ -161,7 +162,12 @@ void read_imu(const Rec& r, sensors::ImuParams& p) {
     const std::string name = r.get<std::string>("kalibr", "");
     std::filesystem::path path(name);
     if (path.is_relative()) path = std::filesystem::path(r.reader().location_of("kalibr").file).parent_path() / path;
-    if (!std::filesystem::is_regular_file(path)) r.fail_at("kalibr", "no such file: " + path.string());
+    // Without throwing: a name the file system refuses (too long, a loop) is this key's error.
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(path, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+      r.fail_at("kalibr", "cannot read " + path.string() + ": " + ec.message());
+    if (!std::filesystem::is_regular_file(st)) r.fail_at("kalibr", "no such file: " + path.string());
     apply_kalibr_imu(load_kalibr_imu(path), p);
   }
   Range rate = Range::between(0, kMaxImuRateHz);

@@ -159,3 +159,18 @@ TEST_CASE("Kalibr imu.yaml: read, applied to an IMU model, errors with positions
                     Catch::Contains("missing.yaml:3:11") && Catch::Contains("imu.kalibr") && Catch::Contains("nowhere.yaml"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("Kalibr: a name the file system refuses is a ConfigError at the key", "[allan][kalibr]") {
+  // Found writing fuzz/fuzz_scenario (fuzz/regressions/ keeps the input): a `kalibr:` name longer
+  // than a file name may be (ENAMETOOLONG) escaped load_scenario as std::filesystem::filesystem_error
+  // instead of a ConfigError.
+  const auto dir = std::filesystem::temp_directory_path() / "otsimu_kalibr_name_test";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream(dir / "long.yaml") << "name: kalibr_long\nimu2:\n  kalibr: " << std::string(300, 'a') << ".yaml\n";
+  }
+  CHECK_THROWS_AS(bench::load_scenario(dir / "long.yaml"), ConfigError);
+  CHECK_THROWS_WITH(bench::load_scenario(dir / "long.yaml"),
+                    Catch::Contains("long.yaml:3:11") && Catch::Contains("imu2.kalibr"));
+  std::filesystem::remove_all(dir);
+}
