@@ -258,10 +258,16 @@ std::string read_file_or_throw(const fs::path& path, const SourceLocation* inclu
   errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(errno != 0 ? std::strerror(errno) : "cannot open");
-  std::string text(kMaxYamlBytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  // In chunks, so that the memory follows the file (a buffer of the limit per file cost 4 MiB
+  // zeroed per load, include and grid value; found by fuzz/fuzz_kalibr_imu running at 40 inputs/s).
+  std::string text;
+  text.reserve(static_cast<std::size_t>(size) + 1);
+  char chunk[1 << 16];
+  while (in && text.size() <= kMaxYamlBytes) {
+    in.read(chunk, sizeof chunk);
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+  }
   if (in.bad()) fail("read error");
-  text.resize(static_cast<std::size_t>(in.gcount()));
   if (text.size() > kMaxYamlBytes) fail(cap);  // grew since the size was taken
   return text;
 }
