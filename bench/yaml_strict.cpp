@@ -1,6 +1,7 @@
 #include "bench/yaml_strict.hpp"
 
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -381,9 +382,60 @@ class ConfigNodeBuilder {
     return n;
   }
 
+  // yaml-cpp 0.7 never returns from some inputs: a ',' where a block node starts (",a",
+  // "\"x\",a", found by fuzz/fuzz_kalibr_imu) makes it emit nodes, and allocate, without end. A
+  // first pass counts the parser's events and stops at a bound no accepted file reaches (a node
+  // is at most two events, aliases unexpanded, and kMaxYamlNodes holds after expansion); it also
+  // stops at the root of a second document, which is refused anyway.
+  struct EventBudget final : YAML::EventHandler {
+    struct Stop {
+      YAML::Mark mark;
+      bool second_document;
+    };
+    std::size_t events = 0;
+    int documents = 0;
+    void node(const YAML::Mark& m) {
+      if (documents > 1) throw Stop{m, true};
+      tick(m);
+    }
+    void tick(const YAML::Mark& m) {
+      if (++events > 2 * kMaxYamlNodes + 16) throw Stop{m, false};
+    }
+    void OnDocumentStart(const YAML::Mark& m) override {
+      ++documents;
+      tick(m);
+    }
+    void OnDocumentEnd() override {}
+    void OnNull(const YAML::Mark& m, YAML::anchor_t) override { node(m); }
+    void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { node(m); }
+    void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override { node(m); }
+    void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+      node(m);
+    }
+    void OnSequenceEnd() override { ++events; }
+    void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+      node(m);
+    }
+    void OnMapEnd() override { ++events; }
+  };
+
   static ConfigNode parse(const std::string& text, const std::string& file) {
     YAML::Node root;
+    const auto at = [&](const YAML::Mark& m, const std::string& message) {
+      return ConfigError(file, m.line >= 0 ? m.line + 1 : 0, m.column >= 0 ? m.column + 1 : 0, "", message);
+    };
     try {
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      EventBudget budget;
+      try {
+        while (parser.HandleNextDocument(budget)) {
+        }
+      } catch (const EventBudget::Stop& stop) {
+        if (stop.second_document) throw at(stop.mark, "a second YAML document (after '---'): a scenario is one document");
+        throw at(stop.mark, "YAML the parser cannot finish (more than " + std::to_string(2 * kMaxYamlNodes) +
+                                " events; a ',' outside [] or {}?)");
+      }
       std::vector<YAML::Node> docs = YAML::LoadAll(text);
       if (docs.size() > 1) {
         const YAML::Mark m = docs[1].Mark();

@@ -344,6 +344,17 @@ TEST_CASE("Hostile YAML: a second document is an error", "[yaml_strict]") {
   CHECK(read("---\nruns: 1\n").require<int>("runs") == 1);
 }
 
+TEST_CASE("Hostile YAML: a ',' where a block node starts is an error, not an endless parse", "[yaml_strict]") {
+  // Found by fuzz/fuzz_kalibr_imu, fuzz_replay_calibration and fuzz_scenario (reproducers in
+  // fuzz/regressions/): yaml-cpp 0.7 never returns from these, allocating as it goes.
+  for (const char* text : {",", ",Acce", " ,a", "\"x\",a", "name: x\n\"y\",z\n"}) {
+    const ConfigError e = config_error([&] { parse_yaml_string(text, "comma.yaml", "."); });
+    CHECK(e.file() == "comma.yaml");
+    CHECK(e.line() >= 1);
+  }
+  CHECK(read("a, b: 1\n").require<int>("a, b") == 1);  // a ',' inside a plain scalar is fine
+}
+
 TEST_CASE("Hostile YAML: only regular files of bounded size are read", "[yaml_strict]") {
   TempDir dir;
   // Devices and directories end at once instead of reading forever.
