@@ -1,2 +1,0 @@
-name: malformed
-motion: {type: sine, amplitude_deg: [1, 2

@@ -1,3 +1,0 @@
-name: out_of_range
-motion:
-  amplitude_deg: -3
