@@ -61,6 +61,26 @@ std::string pose_problem(const OtsPose& p) {
   return {};
 }
 
+// The OTS schedule both recorders take: a valid initial pose and changes in time order (the
+// pose at t is the last change at or before t).
+void validate_ots_schedule(const char* owner, const std::optional<OtsPose>& ots,
+                           const std::vector<OtsPoseChange>& ots_changes) {
+  const std::string who(owner);
+  if (ots) {
+    const std::string why = pose_problem(*ots);
+    if (!why.empty()) throw std::invalid_argument(who + ": ots: " + why);
+  }
+  for (std::size_t i = 0; i < ots_changes.size(); ++i) {
+    const std::string why = pose_problem(ots_changes[i].pose);
+    if (!why.empty()) throw std::invalid_argument(who + ": ots_changes[" + std::to_string(i) + "]: " + why);
+    if (i > 0 && ots_changes[i].t_ns < ots_changes[i - 1].t_ns) {
+      throw std::invalid_argument(who + ": ots_changes must be in time order; [" + std::to_string(i) +
+                                  "].t_ns = " + std::to_string(ots_changes[i].t_ns) + " < " +
+                                  std::to_string(ots_changes[i - 1].t_ns));
+    }
+  }
+}
+
 }  // namespace
 
 void TruthRecordOptions::validate() const {
@@ -70,19 +90,7 @@ void TruthRecordOptions::validate() const {
     throw std::invalid_argument("TruthRecordOptions: line_of_sight_period_ns must be > 0; got " +
                                 std::to_string(line_of_sight_period_ns));
   }
-  if (ots) {
-    const std::string why = pose_problem(*ots);
-    if (!why.empty()) throw std::invalid_argument("TruthRecordOptions: ots: " + why);
-  }
-  for (std::size_t i = 0; i < ots_changes.size(); ++i) {
-    const std::string why = pose_problem(ots_changes[i].pose);
-    if (!why.empty()) throw std::invalid_argument("TruthRecordOptions: ots_changes[" + std::to_string(i) + "]: " + why);
-    if (i > 0 && ots_changes[i].t_ns < ots_changes[i - 1].t_ns) {
-      throw std::invalid_argument("TruthRecordOptions: ots_changes must be in time order; [" + std::to_string(i) +
-                                  "].t_ns = " + std::to_string(ots_changes[i].t_ns) + " < " +
-                                  std::to_string(ots_changes[i - 1].t_ns));
-    }
-  }
+  validate_ots_schedule("TruthRecordOptions", ots, ots_changes);
   for (std::size_t i = 0; i < hand.size(); ++i) {
     if (!hand[i].p_W.allFinite()) throw std::invalid_argument("TruthRecordOptions: hand[" + std::to_string(i) + "].p_W is not finite");
     if (i > 0 && hand[i].t_ns < hand[i - 1].t_ns) {
@@ -311,14 +319,7 @@ void StaticPoseOptions::validate() const {
   if (!(still_rad_s > 0) || !std::isfinite(still_rad_s)) {
     throw std::invalid_argument("StaticPoseOptions: still_rad_s must be finite and > 0; got " + std::to_string(still_rad_s));
   }
-  if (ots) {
-    const std::string why = pose_problem(*ots);
-    if (!why.empty()) throw std::invalid_argument("StaticPoseOptions: ots: " + why);
-  }
-  for (std::size_t i = 0; i < ots_changes.size(); ++i) {
-    const std::string why = pose_problem(ots_changes[i].pose);
-    if (!why.empty()) throw std::invalid_argument("StaticPoseOptions: ots_changes[" + std::to_string(i) + "]: " + why);
-  }
+  validate_ots_schedule("StaticPoseOptions", ots, ots_changes);
 }
 
 StaticTruth record_static_poses(Testbed& testbed, const CalibrationSequence& sequence, const StaticPoseOptions& options) {

@@ -270,6 +270,14 @@ OtsModel::Frame OtsModel::measure(const TruthSample& at, const RigGeometry& rig)
   return f;
 }
 
+TimeNs OtsModel::exposure_ns(double k) const { return s_to_ns(params_.phase_s + k / params_.rate_hz); }
+
+double OtsModel::first_exposure_index(TimeNs t_ns) const {
+  double k = std::ceil((ns_to_s(t_ns) - params_.phase_s) * params_.rate_hz - 1e-9);
+  while (exposure_ns(k) < t_ns) k += 1.0;
+  return k;
+}
+
 std::vector<OtsSample> OtsModel::simulate(const TruthTrajectory& truth, std::vector<OtsHidden>* reasons) {
   reset();
   std::vector<OtsSample> out;
@@ -278,15 +286,11 @@ std::vector<OtsSample> OtsModel::simulate(const TruthTrajectory& truth, std::vec
   if (truth.dt_ns <= 0) throw std::invalid_argument("OtsModel::simulate: truth dt_ns must be > 0; got " + std::to_string(truth.dt_ns));
   const TimeNs t_first = truth.samples.front().t_ns;
   const TimeNs t_last = truth.samples.back().t_ns;
-  // Exposure instants t_k = phase + k / rate, each rounded to the nanosecond independently.
-  const double first_k = std::ceil((ns_to_s(t_first) - params_.phase_s) * params_.rate_hz - 1e-9);
-  const auto exposure = [&](double k) { return s_to_ns(params_.phase_s + k / params_.rate_hz); };
-  double k = first_k;
-  while (exposure(k) < t_first) k += 1.0;
+  double k = first_exposure_index(t_first);
   const std::size_t expected = static_cast<std::size_t>(std::max(0.0, ns_to_s(t_last - t_first) * params_.rate_hz)) + 2;
   out.reserve(expected);
   if (reasons != nullptr) reasons->reserve(expected);
-  for (TimeNs t = exposure(k); t <= t_last; k += 1.0, t = exposure(k)) {
+  for (TimeNs t = exposure_ns(k); t <= t_last; k += 1.0, t = exposure_ns(k)) {
     const Frame f = measure(truth_at(truth, t), truth.rig);
     out.push_back(f.sample);
     if (reasons != nullptr) reasons->push_back(f.reason);
@@ -298,12 +302,10 @@ std::vector<OtsSample> OtsModel::simulate_static(const StaticTruth& truth, std::
   reset();
   std::vector<OtsSample> out;
   if (reasons != nullptr) reasons->clear();
-  const auto exposure = [&](double k) { return s_to_ns(params_.phase_s + k / params_.rate_hz); };
   for (const StaticPoseTruth& pose : truth.poses) {
-    double k = std::ceil((ns_to_s(pose.start_ns) - params_.phase_s) * params_.rate_hz - 1e-9);
-    while (exposure(k) < pose.start_ns) k += 1.0;
+    double k = first_exposure_index(pose.start_ns);
     TruthSample at = pose.sample;
-    for (TimeNs t = exposure(k); t < pose.end_ns; k += 1.0, t = exposure(k)) {
+    for (TimeNs t = exposure_ns(k); t < pose.end_ns; k += 1.0, t = exposure_ns(k)) {
       at.t_ns = t;
       const Frame f = measure(at, truth.rig);
       out.push_back(f.sample);

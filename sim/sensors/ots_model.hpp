@@ -147,6 +147,11 @@ class OtsModel {
   const OtsParams& params() const { return params_; }
 
  private:
+  // Exposure instants t_k = phase_s + k / rate_hz, each rounded to the nanosecond independently,
+  // and the first k whose instant is at or after t_ns.
+  TimeNs exposure_ns(double k) const;
+  double first_exposure_index(TimeNs t_ns) const;
+
   OtsParams params_;
   Rng rng_;
   OcclusionModel occlusion_;
