@@ -1,5 +1,18 @@
-# bench: scenarios, runner, Monte Carlo, metrics, reports, tuning. Depends on everything above.
-file(GLOB OTSIMU_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# bench: the harness around the fusion core, in rooms (depends on everything above):
+#   scenario/  the scenario schema and its strict YAML loader
+#   eval/      the one scorer, metrics, the Monte Carlo runner and its shards
+#   studies/   tune, replay of real recordings, clips, sweeps
+#   report/    every command's JSON, CSV, tables and figures, and --check
+#   io/        recordings and stream files, JSON, output folders
+#   cli/       one thin file per command (the otsimu executable)
+set(OTSIMU_BENCH_ROOMS scenario eval studies report io)
+set(OTSIMU_BENCH_SOURCES)
+foreach(room ${OTSIMU_BENCH_ROOMS})
+  file(GLOB room_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
+  list(APPEND OTSIMU_BENCH_SOURCES ${room_sources})
+endforeach()
+# The argument parser's "did you mean" matcher also serves the scenario loader and tune.
+list(APPEND OTSIMU_BENCH_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_args.cpp)
 add_library(otsimu_bench STATIC ${OTSIMU_BENCH_SOURCES})
 add_library(otsimu::bench ALIAS otsimu_bench)
 target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp PNG::PNG Threads::Threads)
@@ -7,14 +20,15 @@ if(TARGET otsimu::render)
   target_link_libraries(otsimu_bench PUBLIC otsimu::render)
   target_compile_definitions(otsimu_bench PUBLIC OTSIMU_HAVE_RENDER=1)
 endif()
-target_compile_definitions(otsimu_bench PUBLIC OTSIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  OTSIMU_VERSION_STRING="${PROJECT_VERSION}")
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/eval/shard.cpp PROPERTIES COMPILE_DEFINITIONS
+  "OTSIMU_VERSION_STRING=\"${PROJECT_VERSION}\"")
 otsimu_target_defaults(otsimu_bench)
 # HDF5 recordings (hdf5_recording.cpp, the C API; found in the top CMakeLists.txt). Private: the
 # header exposes no HDF5 types.
 target_link_libraries(otsimu_bench PRIVATE hdf5::hdf5)
 
 file(GLOB OTSIMU_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+list(FILTER OTSIMU_CLI_SOURCES EXCLUDE REGEX "/cli_args\\.cpp$")
 if(OTSIMU_CLI_SOURCES)
   add_executable(otsimu ${OTSIMU_CLI_SOURCES})
   target_link_libraries(otsimu PRIVATE otsimu::bench)
@@ -30,6 +44,7 @@ if(OTSIMU_BUILD_BENCHMARKS)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE otsimu::bench benchmark::benchmark)
+    target_compile_definitions(${name} PRIVATE OTSIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     otsimu_target_defaults(${name})
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/benchmarks)
   endforeach()

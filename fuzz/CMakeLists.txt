@@ -6,14 +6,14 @@
 # short budget. README, "Fuzzing", says how to run one longer; fuzz/EXECUTIONS.md records runs.
 # The loaders and what they call. A harness that fails to link names what to add here.
 add_library(otsimu_fuzz_loaders STATIC
-  ${PROJECT_SOURCE_DIR}/bench/cli_args.cpp
-  ${PROJECT_SOURCE_DIR}/bench/hdf5_recording.cpp
-  ${PROJECT_SOURCE_DIR}/bench/json.cpp
-  ${PROJECT_SOURCE_DIR}/bench/recording_io.cpp
-  ${PROJECT_SOURCE_DIR}/bench/regression_check.cpp
-  ${PROJECT_SOURCE_DIR}/bench/replay_calibration.cpp
-  ${PROJECT_SOURCE_DIR}/bench/scenario.cpp
-  ${PROJECT_SOURCE_DIR}/bench/yaml_strict.cpp
+  ${PROJECT_SOURCE_DIR}/bench/cli/cli_args.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/hdf5_recording.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/json.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/recording_io.cpp
+  ${PROJECT_SOURCE_DIR}/bench/report/regression_check.cpp
+  ${PROJECT_SOURCE_DIR}/bench/studies/replay_calibration.cpp
+  ${PROJECT_SOURCE_DIR}/bench/scenario/scenario.cpp
+  ${PROJECT_SOURCE_DIR}/bench/scenario/yaml_strict.cpp
   ${PROJECT_SOURCE_DIR}/fusion/filters/noise.cpp
   ${PROJECT_SOURCE_DIR}/sim/sensors/imu_model.cpp
   ${PROJECT_SOURCE_DIR}/sim/sensors/occlusion.cpp

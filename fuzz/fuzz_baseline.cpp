@@ -1,4 +1,4 @@
-// `otsimu bench --check BASELINE.json` (bench/regression_check.hpp): a hostile baseline against a
+// `otsimu bench --check BASELINE.json` (bench/report/regression_check.hpp): a hostile baseline against a
 // real summary (bench/baselines/paper.json of the source tree stands for the run's summary.json).
 // Documented errors: otsimu::JsonParseError (the file) and std::invalid_argument (not a usable
 // baseline), as cmd_bench.cpp handles them.
@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "bench/json.hpp"
-#include "bench/regression_check.hpp"
+#include "bench/io/json.hpp"
+#include "bench/report/regression_check.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

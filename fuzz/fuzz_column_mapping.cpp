@@ -1,9 +1,9 @@
-// The column-mapping spec (bench/recording_io.hpp: ColumnMapping::parse, `--imu-columns` /
+// The column-mapping spec (bench/io/recording_io.hpp: ColumnMapping::parse, `--imu-columns` /
 // `--ots-columns`). Documented errors: std::invalid_argument only. Contract checked:
 // parse(to_spec()) == the mapping, and to_spec() is a fixed point.
 #include <stdexcept>
 
-#include "bench/recording_io.hpp"
+#include "bench/io/recording_io.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,8 +1,8 @@
-// The HDF5 layout spec (bench/hdf5_recording.hpp: Hdf5Layout::parse, `replay --hdf5-layout`).
+// The HDF5 layout spec (bench/io/hdf5_recording.hpp: Hdf5Layout::parse, `replay --hdf5-layout`).
 // Documented errors: std::invalid_argument only. Contract checked: parse(to_spec()) == layout.
 #include <stdexcept>
 
-#include "bench/hdf5_recording.hpp"
+#include "bench/io/hdf5_recording.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,4 +1,4 @@
-// The HDF5 recording reader (bench/hdf5_recording.hpp: read_hdf5_recording) behind its layout
+// The HDF5 recording reader (bench/io/hdf5_recording.hpp: read_hdf5_recording) behind its layout
 // spec (Hdf5Layout::parse). The input does not reach libhdf5's own file parser (a library this
 // project does not fuzz): it describes a file -- which of the BROAD datasets exist, their type
 // class, rank, shape and values (NaN, infinities, huge and denormal numbers among them), the rate
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/hdf5_recording.hpp"
+#include "bench/io/hdf5_recording.hpp"
 #include "fuzz/recording_checks.hpp"
 
 namespace {

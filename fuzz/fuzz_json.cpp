@@ -1,7 +1,7 @@
-// The JSON reader (bench/json.hpp: Json::parse) of summary.json, calibration.json and baselines.
+// The JSON reader (bench/io/json.hpp: Json::parse) of summary.json, calibration.json and baselines.
 // Documented errors: otsimu::JsonParseError only. Contract checked: what parses writes back
 // (pretty and compact) to text that parses to an equal value.
-#include "bench/json.hpp"
+#include "bench/io/json.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,7 +1,7 @@
-// The Kalibr imu.yaml reader (bench/scenario.hpp: load_kalibr_imu). Documented errors:
+// The Kalibr imu.yaml reader (bench/scenario/scenario.hpp: load_kalibr_imu). Documented errors:
 // otsimu::ConfigError only.
-#include "bench/scenario.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/scenario/scenario.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,10 +1,10 @@
-// The whitespace text recordings (bench/recording_io.hpp): 4x4 pose lines (read_pose_lines, as
+// The whitespace text recordings (bench/io/recording_io.hpp): 4x4 pose lines (read_pose_lines, as
 // `otsimu pivot` and `replay --ots-format poses` read them) and plain `t x y z` IMU text
 // (read_imu_text), the same input through both; its first byte picks read_imu_text's time unit.
 // Documented errors: recording::RecordingError only.
 #include <sstream>
 
-#include "bench/recording_io.hpp"
+#include "bench/io/recording_io.hpp"
 #include "fuzz/recording_checks.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,11 +1,11 @@
-// Generic CSV recordings with a column mapping (bench/recording_io.hpp: read_ots_csv,
+// Generic CSV recordings with a column mapping (bench/io/recording_io.hpp: read_ots_csv,
 // read_imu_csv). Input: the mapping spec on the first line, the file after it. Documented
 // errors: std::invalid_argument (the spec, or a mapping the reader cannot use) and
 // recording::RecordingError (the file).
 #include <sstream>
 #include <stdexcept>
 
-#include "bench/recording_io.hpp"
+#include "bench/io/recording_io.hpp"
 #include "fuzz/recording_checks.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

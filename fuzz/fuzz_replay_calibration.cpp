@@ -1,10 +1,10 @@
-// The calibration files of `otsimu replay` (bench/replay.hpp): load_replay_calibration (the
+// The calibration files of `otsimu replay` (bench/studies/replay.hpp): load_replay_calibration (the
 // replay calibration YAML, or calibrate's calibration.json) and load_pivot_tip (pivot.yaml).
 // Documented errors: otsimu::ConfigError only.
 #include <cmath>
 
-#include "bench/replay.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/studies/replay.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,4 +1,4 @@
-// The scenario loader (bench/scenario.hpp: load_scenario, on top of bench/yaml_strict.hpp).
+// The scenario loader (bench/scenario/scenario.hpp: load_scenario, on top of bench/scenario/yaml_strict.hpp).
 // Documented errors: otsimu::ConfigError only.
 //
 // Input: the scenario file, optionally followed by further files for `include:` and `kalibr:`,
@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "bench/scenario.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/scenario/scenario.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 namespace {

@@ -1,9 +1,9 @@
 #pragma once
-// Postconditions of the recording readers (bench/recording_io.hpp), checked on what they accept.
+// Postconditions of the recording readers (bench/io/recording_io.hpp), checked on what they accept.
 #include <cmath>
 #include <span>
 
-#include "bench/recording_io.hpp"
+#include "bench/io/recording_io.hpp"
 #include "fuzz/fuzz_common.hpp"
 
 namespace otsimu::fuzz {

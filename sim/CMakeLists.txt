@@ -13,8 +13,10 @@ add_library(otsimu::sim ALIAS otsimu_sim)
 target_link_libraries(otsimu_sim PUBLIC otsimu::sensors mujoco::mujoco)
 # The model is looked up at run time (default_testbed_model_path): the source tree's, else the
 # installed copy.
-target_compile_definitions(otsimu_sim PRIVATE OTSIMU_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
-  OTSIMU_INSTALLED_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/otsimu/models")
+# Only on the file that uses them: a path on every command line would make each checkout's build
+# miss the compiler cache.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/testbed.cpp PROPERTIES COMPILE_DEFINITIONS
+  "OTSIMU_MODELS_DIR=\"${PROJECT_SOURCE_DIR}/models\";OTSIMU_INSTALLED_MODELS_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/otsimu/models\"")
 set_target_properties(otsimu_sim PROPERTIES EXPORT_NAME sim)
 otsimu_target_defaults(otsimu_sim)
 

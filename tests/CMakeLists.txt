@@ -8,10 +8,12 @@ include(Catch)
 
 add_library(otsimu_test_main STATIC test_main.cpp)
 target_link_libraries(otsimu_test_main PUBLIC Catch2::Catch2)
-target_compile_definitions(otsimu_test_main PUBLIC
-  OTSIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  OTSIMU_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
-  OTSIMU_BINARY_DIR="${PROJECT_BINARY_DIR}")
+# The paths only on the sources that name them: on every command line they would make each
+# checkout's build miss the compiler cache.
+set(otsimu_test_path_definitions
+  "OTSIMU_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\""
+  "OTSIMU_SHARED_DATA_DIR=\"${PROJECT_SOURCE_DIR}/../shared/data\""
+  "OTSIMU_BINARY_DIR=\"${PROJECT_BINARY_DIR}\"")
 
 function(otsimu_test_folder name folder label)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
@@ -19,6 +21,12 @@ function(otsimu_test_folder name folder label)
     return()
   endif()
   add_executable(${name} ${srcs})
+  foreach(src IN LISTS srcs)
+    file(STRINGS ${src} path_lines REGEX "OTSIMU_(SOURCE|SHARED_DATA|BINARY)_DIR" LIMIT_COUNT 1)
+    if(path_lines)
+      set_source_files_properties(${src} PROPERTIES COMPILE_DEFINITIONS "${otsimu_test_path_definitions}")
+    endif()
+  endforeach()
   target_link_libraries(${name} PRIVATE otsimu_test_main ${ARGN})
   otsimu_target_defaults(${name})
   # --warn NoTests: an entry whose name matches no case fails (exit 2) instead of passing empty.

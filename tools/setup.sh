@@ -11,7 +11,12 @@ packages=(
   catch2                            # unit tests (v2 single header, Catch.cmake)
   libbenchmark-dev                  # Google Benchmark for the speed targets
   libosmesa6-dev                    # offscreen rendering context
-  libpng-dev                        # PNG plots and frames
+  libpng-dev                        # PNG frames of clips
+  nlohmann-json3-dev                # JSON of summaries, calibration files and baselines
+  libcli11-dev                      # the otsimu command line
+  libfmt-dev                        # text formatting of reports and tables
+  libcairo2-dev fonts-dejavu-core   # figures in PNG, PDF and SVG with a real font
+  poppler-utils                     # pdftotext/pdffonts in the tests of the PDF figures
   libhdf5-dev                       # HDF5 recordings (BROAD dataset), read with the C API
   ffmpeg                            # MP4 clips and ffprobe in the render tests
   clang-14 libclang-rt-14-dev        # libFuzzer + ASan/UBSan runtimes for the fuzz build (OTSIMU_FUZZ, fuzz/)

@@ -4,8 +4,8 @@
 // that the figure measures sensors + filters + metrics.
 #include <benchmark/benchmark.h>
 
-#include "bench/runner.hpp"
-#include "bench/scenario.hpp"
+#include "bench/eval/runner.hpp"
+#include "bench/scenario/scenario.hpp"
 
 using namespace otsimu::bench;
 

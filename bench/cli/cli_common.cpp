@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "bench/yaml_strict.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 
 namespace otsimu::cli {
 

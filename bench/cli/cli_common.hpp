@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "bench/json.hpp"
-#include "bench/regression_check.hpp"
-#include "bench/cli_args.hpp"
-#include "bench/scenario.hpp"
+#include "bench/io/json.hpp"
+#include "bench/report/regression_check.hpp"
+#include "bench/cli/cli_args.hpp"
+#include "bench/scenario/scenario.hpp"
 
 namespace otsimu::cli {
 

@@ -9,10 +9,10 @@
 #include <sstream>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/plot.hpp"
-#include "bench/recording_io.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/report/plot.hpp"
+#include "bench/io/recording_io.hpp"
 #include "fusion/characterisation/allan.hpp"
 
 namespace otsimu::cli {

@@ -7,11 +7,11 @@
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/cli/sweep_job.hpp"
-#include "bench/json.hpp"
-#include "bench/regression_check.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/report.hpp"
-#include "bench/runner.hpp"
+#include "bench/io/json.hpp"
+#include "bench/report/regression_check.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/report/report.hpp"
+#include "bench/eval/runner.hpp"
 
 namespace otsimu::cli {
 

@@ -6,11 +6,11 @@
 #include <sstream>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/recording_io.hpp"
-#include "bench/report.hpp"
-#include "bench/runner.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/io/recording_io.hpp"
+#include "bench/report/report.hpp"
+#include "bench/eval/runner.hpp"
 #include "fusion/calibration/accel_fit.hpp"
 #include "fusion/calibration/static_detection.hpp"
 

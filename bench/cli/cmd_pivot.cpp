@@ -6,9 +6,9 @@
 #include <string>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/recording_io.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/io/recording_io.hpp"
 #include "fusion/characterisation/pivot.hpp"
 
 namespace otsimu::cli {

@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/run_clip.hpp"
-#include "bench/runner.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/studies/run_clip.hpp"
+#include "bench/eval/runner.hpp"
 #include "sim/render/clip.hpp"
 #include "sim/testbed.hpp"
 #include "sim/world.hpp"

@@ -7,12 +7,12 @@
 #include <sstream>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/hdf5_recording.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/io/hdf5_recording.hpp"
 #include "fusion/calibration/static_detection.hpp"
-#include "bench/replay.hpp"
-#include "bench/report.hpp"
+#include "bench/studies/replay.hpp"
+#include "bench/report/report.hpp"
 #include "fusion/filters/filters.hpp"
 
 namespace otsimu::cli {

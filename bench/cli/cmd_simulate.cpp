@@ -2,10 +2,10 @@
 #include <iostream>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/replay.hpp"
-#include "bench/runner.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/studies/replay.hpp"
+#include "bench/eval/runner.hpp"
 #include "sim/sensors/stream.hpp"
 
 namespace otsimu::cli {

@@ -7,9 +7,9 @@
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/cli/sweep_job.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/runner.hpp"
-#include "bench/sweep.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/eval/runner.hpp"
+#include "bench/studies/sweep.hpp"
 
 namespace otsimu::cli {
 

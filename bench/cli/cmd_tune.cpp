@@ -1,4 +1,4 @@
-// otsimu tune: searches a filter's noise scales over scenario variants (bench/tune.hpp), writes the
+// otsimu tune: searches a filter's noise scales over scenario variants (bench/studies/tune.hpp), writes the
 // result as a scenario fragment (tuned.yaml), every evaluation (tune.json) and the search's course
 // (tune.png), and prints the before/after table.
 #include <cmath>
@@ -9,10 +9,10 @@
 #include <thread>
 
 #include "bench/cli/cli_common.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/plot.hpp"
-#include "bench/tune.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/report/plot.hpp"
+#include "bench/studies/tune.hpp"
 
 namespace otsimu::cli {
 namespace {
@@ -122,7 +122,7 @@ void add_tune(CommandSet& cmds) {
       "Searches the filter's noise scales (variance multipliers on the covariances derived by formula;\n"
       "1 = derived) in log space with CMA-ES. Every candidate runs on the same Monte Carlo runs of every\n"
       "search variant (common random numbers); the objective is the mean over variants of the chosen\n"
-      "term plus a penalty for a mean NEES outside its 95 % chi-square band (bench/tune.hpp has the\n"
+      "term plus a penalty for a mean NEES outside its 95 % chi-square band (bench/studies/tune.hpp has the\n"
       "formulas). One variant is held out of the search and reported separately. Writes tuned.yaml (a\n"
       "fragment a scenario can `include:`), tune.json (every evaluation) and tune.png into --out.");
   c.positional("SCENARIO", "scenario YAML files, or folders of them; their variants are searched together").one_or_more();

@@ -5,10 +5,10 @@
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/cli/sweep_job.hpp"
-#include "bench/json.hpp"
-#include "bench/output_dir.hpp"
-#include "bench/recording_io.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/io/recording_io.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "sim/sensors/stream.hpp"
 #include "sim/world.hpp"
 

@@ -5,11 +5,11 @@
 #include <string>
 #include <vector>
 
-#include "bench/cli_args.hpp"
-#include "bench/json.hpp"
-#include "bench/report.hpp"
-#include "bench/scenario.hpp"
-#include "bench/shard.hpp"
+#include "bench/cli/cli_args.hpp"
+#include "bench/io/json.hpp"
+#include "bench/report/report.hpp"
+#include "bench/scenario/scenario.hpp"
+#include "bench/eval/shard.hpp"
 
 namespace otsimu::cli {
 

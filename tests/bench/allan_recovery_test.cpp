@@ -7,8 +7,8 @@
 #include <fstream>
 #include <vector>
 
-#include "bench/scenario.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/scenario/scenario.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "fusion/characterisation/allan.hpp"
 #include "sim/sensors/imu_model.hpp"
 

@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "bench/cli_args.hpp"
+#include "bench/cli/cli_args.hpp"
 
 using namespace otsimu;
 using cli::UsageError;

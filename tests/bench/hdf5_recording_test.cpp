@@ -1,4 +1,4 @@
-#include "bench/hdf5_recording.hpp"
+#include "bench/io/hdf5_recording.hpp"
 
 #include <catch2/catch.hpp>
 #include <hdf5.h>

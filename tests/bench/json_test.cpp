@@ -6,7 +6,7 @@
 #include <limits>
 #include <random>
 
-#include "bench/json.hpp"
+#include "bench/io/json.hpp"
 
 using namespace otsimu;
 

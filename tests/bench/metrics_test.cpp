@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "bench/metrics.hpp"
+#include "bench/eval/metrics.hpp"
 #include "fusion/so3.hpp"
 
 using namespace otsimu;

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "bench/output_dir.hpp"
+#include "bench/io/output_dir.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using otsimu::testing::TempDir;

@@ -7,8 +7,8 @@
 #include <cstring>
 #include <filesystem>
 
-#include "bench/font5x7.hpp"
-#include "bench/plot.hpp"
+#include "bench/report/font5x7.hpp"
+#include "bench/report/plot.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using otsimu::testing::TempDir;

@@ -1,9 +1,9 @@
-// The real-rig steps of `otsimu replay` (bench/real_rig.hpp) on small synthetic streams.
+// The real-rig steps of `otsimu replay` (bench/studies/real_rig.hpp) on small synthetic streams.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 
-#include "bench/real_rig.hpp"
+#include "bench/studies/real_rig.hpp"
 #include "fusion/so3.hpp"
 
 using namespace otsimu;

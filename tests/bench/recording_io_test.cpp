@@ -1,4 +1,4 @@
-#include "bench/recording_io.hpp"
+#include "bench/io/recording_io.hpp"
 
 #include <catch2/catch.hpp>
 

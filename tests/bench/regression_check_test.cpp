@@ -1,4 +1,4 @@
-#include "bench/regression_check.hpp"
+#include "bench/report/regression_check.hpp"
 
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-#include "bench/replay.hpp"
+#include "bench/studies/replay.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "bench/runner.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/eval/runner.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "sim/sensors/stream.hpp"
 #include "tests/support/temp_dir.hpp"
 

@@ -5,9 +5,9 @@
 #include <fstream>
 #include <numeric>
 
-#include "bench/scenario.hpp"
-#include "bench/shard.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/scenario/scenario.hpp"
+#include "bench/eval/shard.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using namespace otsimu;

@@ -1,4 +1,4 @@
-// otsimu tune (bench/tune.hpp): the optimiser on analytic objectives, the parameter space, the
+// otsimu tune (bench/studies/tune.hpp): the optimiser on analytic objectives, the parameter space, the
 // tuning problem's determinism and errors, the scenarios' top-level `tuning:` key, and (slow) the
 // round trip from a mis-tuned eskf back to the covariances derived by formula.
 #include <catch2/catch.hpp>
@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bench/tune.hpp"
-#include "bench/yaml_strict.hpp"
+#include "bench/studies/tune.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using otsimu::testing::TempDir;

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <string>
 
-#include "bench/yaml_strict.hpp"
+#include "bench/scenario/yaml_strict.hpp"
 #include "tests/support/temp_dir.hpp"
 
 using otsimu::testing::TempDir;

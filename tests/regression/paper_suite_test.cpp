@@ -6,9 +6,9 @@
 
 #include <map>
 
-#include "bench/metrics.hpp"
-#include "bench/runner.hpp"
-#include "bench/scenario.hpp"
+#include "bench/eval/metrics.hpp"
+#include "bench/eval/runner.hpp"
+#include "bench/scenario/scenario.hpp"
 
 using namespace otsimu;
 using namespace otsimu::bench;

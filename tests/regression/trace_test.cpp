@@ -5,8 +5,8 @@
 #include <cmath>
 #include <string>
 
-#include "bench/runner.hpp"
-#include "bench/scenario.hpp"
+#include "bench/eval/runner.hpp"
+#include "bench/scenario/scenario.hpp"
 
 using namespace otsimu;
 using namespace otsimu::bench;

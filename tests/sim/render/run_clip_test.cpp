@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 
-#include "bench/run_clip.hpp"
-#include "bench/runner.hpp"
-#include "bench/scenario.hpp"
+#include "bench/studies/run_clip.hpp"
+#include "bench/eval/runner.hpp"
+#include "bench/scenario/scenario.hpp"
 #include "fusion/so3.hpp"
 #include "sim/render/clip.hpp"
 

@@ -1,0 +1,114 @@
+#include "bench/report/regression_check.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace otsimu::bench {
+
+// Every figure of `current` that the baseline also has and that got worse than allowed, or that
+// is not a number (NaN, written as null) where the baseline has one: a NaN never passes.
+// Lower is better for all figures checked. `compared` counts the figures compared.
+std::vector<CheckFailure> check_against(const Json& current, const Json& baseline, double tolerance,
+                                        std::size_t& compared) {
+  std::vector<CheckFailure> fails;
+  compared = 0;
+  const Json* cs = current.find("scenarios");
+  const Json* bs = baseline.find("scenarios");
+  if (!cs || !bs || !bs->is_array()) throw std::invalid_argument("--check: the baseline has no \"scenarios\" (not a summary.json?)");
+  for (const Json& sc : cs->elements()) {
+    const Json* sb = nullptr;
+    for (const Json& b : bs->elements())
+      if (b.is_object() && b.find("name") && b.at("name") == sc.at("name")) sb = &b;
+    if (!sb) continue;
+    const Json& cv = sc.at("variants");
+    const Json* bvp = sb->find("variants");
+    if (!bvp || !bvp->is_array()) continue;
+    const Json& bv = *bvp;
+    for (std::size_t i = 0; i < cv.size() && i < bv.size(); ++i) {
+      const std::string where = sc.at("name").as_string() + " / " + cv[i].at("label").as_string();
+      auto compare = [&](const std::string& what, const Json* a, const Json* b) {
+        if (!b || !b->is_number() || !std::isfinite(b->as_double())) return;
+        ++compared;
+        const double allowed = b->as_double() * (1.0 + tolerance) + 1e-12;
+        const double value = a && a->is_number() ? a->as_double() : std::nan("");
+        if (!(value <= allowed)) fails.push_back({where, what, value, b->as_double(), allowed});
+      };
+      if (!bv[i].is_object()) continue;
+      if (const Json* cf = cv[i].find("filters")) {
+        const Json* bf = bv[i].find("filters");
+        if (!bf || !bf->is_object()) continue;
+        for (const auto& [name, f] : cf->members()) {
+          const Json* g = bf->find(name);
+          if (!g || !g->is_object()) continue;
+          const auto field = [](const Json& j, const char* block, const char* m) -> const Json* {
+            const Json* b = j.find(block);
+            return b && b->is_object() ? b->find(m) : nullptr;
+          };
+          for (const char* m : {"mean", "p95"})
+            compare(name + ".divergence_rate_deg_s." + m, field(f, "divergence_rate_deg_s", m),
+                    field(*g, "divergence_rate_deg_s", m));
+          compare(name + ".tip_error_mm.mean", field(f, "tip_error_mm", "mean"), field(*g, "tip_error_mm", "mean"));
+        }
+      }
+      if (const Json* t2 = cv[i].find("table2")) {
+        const Json* b2 = bv[i].find("table2");
+        if (!b2 || !b2->is_object()) continue;
+        for (const char* imu : {"imu1", "imu2"}) {
+          const Json* ci = t2->find(imu);
+          const Json* bi = b2->find(imu);
+          if (bi && bi->is_object())
+            compare(std::string("table2.") + imu + ".rms_after_g0", ci ? ci->find("rms_after_g0") : nullptr,
+                    bi->find("rms_after_g0"));
+        }
+      }
+    }
+  }
+  return fails;
+}
+
+// The baseline checked before anything runs: a summary.json with scenarios, at least one of
+// them among the scenarios of this run (else the check would compare nothing and pass).
+void check_baseline_usable(const Json& baseline, const std::string& file,
+                           const std::vector<std::string>& scenario_names) {
+  const Json* bs = baseline.find("scenarios");
+  if (!baseline.is_object() || !bs || !bs->is_array())
+    throw std::invalid_argument(file + ": --check: the baseline has no \"scenarios\" (not a summary.json?)");
+  std::string names;
+  for (const std::string& name : scenario_names) {
+    for (const Json& b : bs->elements()) {
+      const Json* n = b.is_object() ? b.find("name") : nullptr;
+      if (n && n->is_string() && n->as_string() == name) return;
+    }
+    names += (names.empty() ? "" : ", ") + name;
+  }
+  throw std::invalid_argument(file + ": --check: the baseline has none of this run's scenarios (" + names +
+                              "): nothing to compare");
+}
+
+std::vector<std::string> nan_figures(const Json& summary) {
+  std::vector<std::string> out;
+  const Json* scenarios = summary.find("scenarios");
+  if (!scenarios || !scenarios->is_array()) return out;
+  for (const Json& sc : scenarios->elements()) {
+    const Json* variants = sc.find("variants");
+    if (!variants || !variants->is_array()) continue;
+    for (const Json& v : variants->elements()) {
+      const Json* filters = v.find("filters");
+      if (!filters || !filters->is_object()) continue;
+      const Json* label = v.find("label");
+      const std::string where = sc.at("name").as_string() + " / " + (label && label->is_string() ? label->as_string() : "");
+      for (const auto& [name, f] : filters->members()) {
+        for (const auto& [block, m] : {std::pair{"divergence_rate_deg_s", "mean"}, std::pair{"divergence_rate_deg_s", "p95"},
+                                       std::pair{"tip_error_mm", "mean"}}) {
+          const Json* b = f.find(block);
+          const Json* x = b && b->is_object() ? b->find(m) : nullptr;
+          if (!x || !x->is_number() || !std::isfinite(x->as_double()))
+            out.push_back(where + ": " + name + "." + block + "." + m);
+        }
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace otsimu::bench
