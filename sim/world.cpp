@@ -111,9 +111,13 @@ void World::DataDeleter::operator()(mjData* d) const noexcept {
   guarded(call);
 }
 
-World::World(mjModel* m, std::string name) : model_(m), name_(std::move(name)) {
+Model World::adopt(mjModel* m) { return Model(m, ModelDeleter{}); }
+
+World::World(Model model, std::string name) : model_(std::move(model)), name_(std::move(name)) {
+  if (!model_) throw std::invalid_argument("World: no model given for " + in_quotes(name_));
   dt_ns_ = checked_timestep_ns(model_.get(), name_);
   mjData* d = nullptr;
+  const mjModel* m = model_.get();
   auto make = [&d, m] { d = mj_makeData(m); };
   if (!guarded(make) || d == nullptr) {
     throw std::invalid_argument("MuJoCo could not allocate data for model " + in_quotes(name_) + ": " +
@@ -138,7 +142,7 @@ World World::load(const std::string& path) {
     ModelDeleter{}(r.model);
     throw std::invalid_argument("model " + in_quotes(path) + " compiled with a warning: " + r.message);
   }
-  return World(r.model, path);
+  return World(adopt(r.model), path);
 }
 
 World World::from_xml(std::string_view xml, std::string_view name) {
@@ -172,22 +176,32 @@ World World::from_xml(std::string_view xml, std::string_view name) {
     ModelDeleter{}(r.model);
     throw std::invalid_argument("model " + in_quotes(file) + " compiled with a warning: " + r.message);
   }
-  return World(r.model, file);
+  return World(adopt(r.model), file);
 }
 
 World::World(World&&) noexcept = default;
 World& World::operator=(World&&) noexcept = default;
 World::~World() = default;
 
-World World::clone() const {
-  const mjModel* src_m = model_.get();
-  const mjData* src_d = data_.get();
-  mjModel* m = nullptr;
-  auto copy_model = [&m, src_m] { m = mj_copyModel(nullptr, src_m); };
-  if (!guarded(copy_model) || m == nullptr) {
-    throw MujocoError("MuJoCo could not copy model " + in_quotes(name_) + ": " + std::string(last_mujoco_error()));
+mjModel* World::mutable_model() {
+  if (!model_private_ || model_.use_count() > 1) {
+    const mjModel* src_m = model_.get();
+    mjModel* m = nullptr;
+    auto copy_model = [&m, src_m] { m = mj_copyModel(nullptr, src_m); };
+    if (!guarded(copy_model) || m == nullptr) {
+      throw MujocoError("MuJoCo could not copy model " + in_quotes(name_) + ": " + std::string(last_mujoco_error()));
+    }
+    model_ = adopt(m);
+    model_private_ = true;
   }
-  World copy(m, name_);
+  // Ours alone (allocated non-const by adopt): writing through it is defined.
+  return const_cast<mjModel*>(model_.get());
+}
+
+World World::clone() const {
+  const mjData* src_d = data_.get();
+  const mjModel* m = model_.get();
+  World copy(model_, name_);
   mjData* dst_d = copy.data_.get();
   auto copy_data = [dst_d, m, src_d] { mj_copyData(dst_d, m, src_d); };
   if (!guarded(copy_data)) {
@@ -267,7 +281,7 @@ void World::step() {
   const TimeNs t = time_ns();
   check_inputs(t);
   clear_mujoco_warning();
-  mjModel* m = model_.get();
+  const mjModel* m = model_.get();
   mjData* d = data_.get();
   auto call = [m, d] { mj_step(m, d); };
   if (!guarded(call)) fail("error in mj_step: " + std::string(last_mujoco_error()), t);
@@ -284,7 +298,7 @@ void World::forward() {
   check_usable();
   const TimeNs t = time_ns();
   clear_mujoco_warning();
-  mjModel* m = model_.get();
+  const mjModel* m = model_.get();
   mjData* d = data_.get();
   auto call = [m, d] { mj_forward(m, d); };
   if (!guarded(call)) fail("error in mj_forward: " + std::string(last_mujoco_error()), t);
@@ -292,7 +306,7 @@ void World::forward() {
 }
 
 void World::reset() {
-  mjModel* m = model_.get();
+  const mjModel* m = model_.get();
   mjData* d = data_.get();
   auto call = [m, d] { mj_resetData(m, d); };
   if (!guarded(call)) throw MujocoError("error in mj_resetData for model " + in_quotes(name_) + ": " + last_mujoco_error());

@@ -24,8 +24,14 @@
 //   warning counters but 2.2.2 re-increments the one that fired, so the counter check reports it.
 // - After a failure the World refuses to step until reset().
 //
+// Model apart from data (as mjModel / mjData, or Drake's System / Context): a World holds a shared,
+// read-only model (`Model`, the compiled MJCF) and its own run data. Many Worlds may run one model,
+// on any threads (MuJoCo only reads mjModel while stepping); clone() shares the model and copies the
+// data. A World that changes its physics options (mutable_model()) first gets a private copy of the
+// model, so no other World sees the change.
+//
 // One World per thread: MuJoCo is deterministic for a given model, data and sequence of inputs,
-// so equal inputs give bit-identical results. A World owns its model (clone() copies both).
+// so equal inputs give bit-identical results.
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -45,6 +51,9 @@ class MujocoError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A compiled model, shared read-only by the Worlds that run it.
+using Model = std::shared_ptr<const mjModel>;
+
 class World {
  public:
   // Parses and compiles an MJCF file. Throws std::invalid_argument naming the file when it is
@@ -53,6 +62,9 @@ class World {
   static World load(const std::string& path);
   // Same from an in-memory MJCF document; `name` stands for the file in messages.
   static World from_xml(std::string_view xml, std::string_view name = "inline.xml");
+  // A World with fresh data on an existing model (no parsing, no compiling); `name` names the
+  // model in messages (its file).
+  World(Model model, std::string name);
 
   World(World&&) noexcept;
   World& operator=(World&&) noexcept;
@@ -60,14 +72,17 @@ class World {
   World& operator=(const World&) = delete;
   ~World();
 
-  // Independent copy of the model and the current data (no XML parsing).
+  // The same model (shared) and a copy of the current data (no XML parsing).
   World clone() const;
 
   const mjModel* model() const noexcept { return model_.get(); }
+  // The model to share with other Worlds.
+  const Model& shared_model() const noexcept { return model_; }
   const mjData* data() const noexcept { return data_.get(); }
   // For physics options (e.g. disable flags) only; array sizes and the timestep (cached at load)
-  // must not change.
-  mjModel* mutable_model() noexcept { return model_.get(); }
+  // must not change. A shared model is copied first (copy on write), so pointers from model()
+  // taken before may refer to the shared one: take them after.
+  mjModel* mutable_model();
   // Inputs (ctrl, mocap_pos/quat, qpos/qvel when setting a state, then forward()).
   mjData* mutable_data() noexcept { return data_.get(); }
 
@@ -98,13 +113,16 @@ class World {
     void operator()(mjData* d) const noexcept;
   };
 
-  World(mjModel* m, std::string name);
   [[noreturn]] void fail(const std::string& what, TimeNs t_ns);
   void check_after_step(TimeNs t_before_ns);
   void check_inputs(TimeNs t_ns);
   void check_usable() const;
 
-  std::unique_ptr<mjModel, ModelDeleter> model_;
+  // Takes ownership of a freshly compiled model.
+  static Model adopt(mjModel* m);
+
+  Model model_;
+  bool model_private_ = false;  // model_ was copied for this World alone (mutable_model())
   std::unique_ptr<mjData, DataDeleter> data_;
   std::string name_;
   TimeNs dt_ns_ = 0;

@@ -97,7 +97,11 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
 VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bool with_calibration) {
   const auto t0 = std::chrono::steady_clock::now();
   VariantSetup setup;
-  sim::World world = sim::World::load(sim::default_testbed_model_path());
+  // The model is compiled once per run of the harness, then shared (fresh data per variant).
+  sim::World world = previous && previous->model
+                         ? sim::World(previous->model, sim::default_testbed_model_path())
+                         : sim::World::load(sim::default_testbed_model_path());
+  setup.model = world.shared_model();
   sim::Testbed testbed(world);
 
   const sim::OtsPose track_pose = sim::look_at(s.ots.placement.position_m, s.ots.placement.look_at_m);

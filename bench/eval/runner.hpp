@@ -53,6 +53,7 @@ class CalibrationReadingsCache {
 // What is deterministic about a variant: the truth of the tracking run and of the calibration
 // sequence, and the sensor parameters both use.
 struct VariantSetup {
+  sim::Model model;                    // the compiled testbed, shared by the variants of a run
   TruthTrajectory tracking;            // t = 0 is the start of the start-up rest
   sim::TruthRecordOptions tracking_options;  // the scene it was recorded in (OTS pose, hand)
   // The calibration sequence's static poses, one settled truth sample each. Empty when
@@ -78,8 +79,8 @@ struct VariantSetup {
 const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns);
 
 // Builds the MuJoCo testbed and records the truth. Throws MujocoError / std::invalid_argument.
-// With `previous` (the setup of an earlier variant) its calibration truth is reused when the
-// calibration settings agree.
+// With `previous` (the setup of an earlier variant) its compiled model is reused, and its
+// calibration truth when the calibration settings agree.
 // `with_calibration` = false skips the calibration sequence (for `otsimu simulate`, which writes
 // only the tracking streams).
 VariantSetup prepare_variant(const Scenario& scenario, const VariantSetup* previous = nullptr,

@@ -191,3 +191,28 @@ TEST_CASE("Moving a World keeps it usable", "[sim][world]") {
   CHECK(b.time_ns() == 2'000'000);
   CHECK_NOTHROW(b.step());
 }
+
+TEST_CASE("Worlds share one read-only model and keep their own data", "[sim][world]") {
+  World a = World::from_xml(kPendulum, "pendulum.xml");
+  a.step(3);
+  World b = a.clone();
+  World c(a.shared_model(), "pendulum.xml");
+  // One model, three data.
+  CHECK(b.model() == a.model());
+  CHECK(c.model() == a.model());
+  CHECK(b.data() != a.data());
+  CHECK(b.time_ns() == a.time_ns());  // the clone copies the state
+  CHECK(c.time_ns() == 0);            // a World on a model starts fresh
+  b.step(2);
+  CHECK(a.time_ns() == 3'000'000);    // stepping one leaves the others
+  // Changing options copies the model first: the others keep the shared one, unchanged.
+  const int flags_before = a.model()->opt.disableflags;
+  c.mutable_model()->opt.disableflags |= mjDSBL_GRAVITY;
+  CHECK(c.model() != a.model());
+  CHECK(a.model()->opt.disableflags == flags_before);
+  CHECK(b.model() == a.model());
+  // A model that is this World's alone is written in place.
+  const mjModel* own = c.model();
+  CHECK(c.mutable_model() == own);
+  CHECK_THROWS_AS(World(Model{}, "none.xml"), std::invalid_argument);
+}
