@@ -9,7 +9,9 @@ add_library(otsimu_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/bench/cli/cli_args.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/hdf5_recording.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/json.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/column_mapping.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/recording_io.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/recording_text.cpp
   ${PROJECT_SOURCE_DIR}/bench/report/regression_check.cpp
   ${PROJECT_SOURCE_DIR}/bench/studies/replay_calibration.cpp
   ${PROJECT_SOURCE_DIR}/bench/scenario/scenario.cpp
