@@ -7,6 +7,7 @@
 # The loaders and what they call. A harness that fails to link names what to add here.
 add_library(otsimu_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/bench/cli/cli_args.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/hdf5_layout.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/hdf5_recording.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/json.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/column_mapping.cpp

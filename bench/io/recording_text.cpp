@@ -1,5 +1,6 @@
 #include "bench/io/recording_text.hpp"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 
@@ -143,6 +144,12 @@ std::string shown(std::string_view s) {
   }
   if (s.size() > 40) out += "...";
   return out;
+}
+
+std::string shortest(double v) {
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), res.ptr);
 }
 
 }  // namespace otsimu::recording::detail

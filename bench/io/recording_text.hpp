@@ -174,6 +174,12 @@ bool is_comment_or_blank(std::string_view line, const std::string& prefix);
 std::ifstream open_or_throw(const std::filesystem::path& file);
 // A header name for a message: non-printable bytes as \xNN, cut after 40 bytes.
 std::string shown(std::string_view s);
+// Shortest text that reads back as the same double.
+std::string shortest(double v);
+// A sample rate a recording can have: above 1e9 Hz consecutive samples would share a nanosecond.
+constexpr double kMaxRateHz = 1e9;
+inline bool valid_rate(double hz) { return hz > 0.0 && hz <= kMaxRateHz; }
+
 inline bool is_set(const ColumnRef& r) { return !r.name.empty() || r.index >= 0; }
 
 }  // namespace otsimu::recording::detail
