@@ -245,15 +245,13 @@ std::optional<Mat3> ots_orientation_cov_at_rest(const sensors::SampleStream& str
   return Mat3(cov / static_cast<double>(d.size() - 1));
 }
 
-ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  if (set.occlude_s.empty()) throw std::invalid_argument("replay: at least one occlusion window is needed");
-  if (set.sensors.filters.empty()) throw std::invalid_argument("replay: no filter given");
-  ReplayResult out;
-  const TimeNs t0 = rec.t0_ns;
-  const TimeNs t_end = std::max(rec.stream.imu.back().t_ns, rec.stream.ots.back().t_ns);
-  out.tracking_start_ns = t0 + s_to_ns(set.rest_s);
-  std::vector<std::pair<TimeNs, TimeNs>> windows;
+namespace {
+
+using Windows = std::vector<std::pair<TimeNs, TimeNs>>;
+
+// The occlusion windows as absolute times, checked against the rest and the recording.
+Windows checked_windows(const ReplaySettings& set, TimeNs t0, TimeNs t_end) {
+  Windows windows;
   for (const auto& [a, b] : set.occlude_s) {
     const std::string w = std::to_string(a) + ":" + std::to_string(b);
     if (!(b > a)) throw std::invalid_argument("replay: window " + w + ": END must be after START");
@@ -268,9 +266,20 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
                                   "in time order, without overlap");
     windows.emplace_back(t0 + s_to_ns(a), t0 + s_to_ns(b));
   }
+  return windows;
+}
 
+// What the filters are given and what they are scored against.
+struct ReplayStreams {
+  sensors::SampleStream stream;  // thinned, with the windows' frames withheld
+  OrientationSeries reference;
+};
+
+ReplayStreams replay_streams(const Recording& rec, const ReplaySettings& set, const Windows& windows,
+                             ReplayResult& out) {
+  ReplayStreams io;
   // Thinning to a tracker's rate: the filters get the kept frames only.
-  sensors::SampleStream stream = rec.stream;
+  io.stream = rec.stream;
   std::vector<OtsSample> reference_frames = rec.stream.ots;
   TimeNs full_rate_spacing = 0;
   if (set.ots_rate_hz) {
@@ -280,11 +289,11 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
     full_rate_spacing = median_spacing(all_t);
     ThinnedOts thin = thin_ots(rec.stream.ots, *set.ots_rate_hz);
     out.ots_thinned_out = thin.reference.size();
-    stream.ots = std::move(thin.kept);
+    io.stream.ots = std::move(thin.kept);
     reference_frames = std::move(thin.reference);
   }
   // Withhold the frames inside the windows; the reference keeps them.
-  for (OtsSample& o : stream.ots) {
+  for (OtsSample& o : io.stream.ots) {
     if (o.visible) ++out.ots_visible_recorded;
     for (const auto& [a, b] : windows)
       if (o.visible && o.t_ns >= a && o.t_ns < b) {
@@ -292,21 +301,26 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
         ++out.ots_withheld;
       }
   }
-  OrientationSeries reference;
   if (rec.truth) {
-    reference = *rec.truth;
+    io.reference = *rec.truth;
     out.reference = "truth";
   } else if (set.ots_rate_hz) {
-    reference = series_of(reference_frames);
+    io.reference = series_of(reference_frames);
     // One full-rate frame in every thinned period is missing from it: allow that gap.
-    reference.max_gap_ns = static_cast<TimeNs>((set.max_gap_periods + 1.0) * static_cast<double>(full_rate_spacing));
+    io.reference.max_gap_ns = static_cast<TimeNs>((set.max_gap_periods + 1.0) * static_cast<double>(full_rate_spacing));
     out.reference = "full-rate OTS frames the filters were not given";
   } else {
-    reference = series_of(rec.stream.ots);
-    reference.max_gap_ns = static_cast<TimeNs>(set.max_gap_periods * static_cast<double>(median_spacing(reference.t_ns)));
+    io.reference = series_of(rec.stream.ots);
+    io.reference.max_gap_ns =
+        static_cast<TimeNs>(set.max_gap_periods * static_cast<double>(median_spacing(io.reference.t_ns)));
     out.reference = "withheld OTS frames";
   }
+  return io;
+}
 
+// Fault injection, the motion calibration and the gyro bias of the start-up rest: the calibration
+// the filters are given.
+FusionCalibration replay_calibration(const ReplaySettings& set, sensors::SampleStream& stream, ReplayResult& out) {
   FusionCalibration cal = set.calibration;
   out.ots_cov_theta_O = set.ots_cov_theta_O;
   if (set.faults.any()) out.faults_hidden = inject_dropouts(stream, set.faults);
@@ -326,8 +340,11 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
   for (const ImuSample& x : stream.imu)
     if (x.imu == ImuId::I2 && x.t_ns <= out.tracking_start_ns) rest_rates.push_back(x.gyro_rad_s);
   if (rest_rates.size() >= 2) cal.gyro_bias_I2 = calib::gyro_bias_at_rest(rest_rates).bias;
+  return cal;
+}
 
-  // A scenario-shaped description of the replay, for derive_filter_config and the reports.
+// A scenario-shaped description of the replay, for derive_filter_config and the reports.
+Scenario replay_description(const ReplaySettings& set, const sensors::SampleStream& stream) {
   Scenario desc = set.sensors;
   if (desc.name.empty()) desc.name = "replay";
   desc.label = "replay";
@@ -340,59 +357,98 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
   std::vector<TimeNs> ots_t;
   for (const OtsSample& o : stream.ots) ots_t.push_back(o.t_ns);
   if (const TimeNs dt = median_spacing(ots_t); dt > 0) desc.ots.rate_hz = 1e9 / static_cast<double>(dt);
+  return desc;
+}
+
+// Raw OTS error while visible before window k, against an independent truth only (against itself
+// it is 0); NaN when there is none.
+double raw_visible_rms_deg(const Recording& rec, const ReplaySettings& set, const ReplayStreams& io,
+                           TimeNs tracking_start_ns, TimeNs visible_from_ns, TimeNs window_start_ns) {
+  double sq = 0;
+  int n = 0;
+  if (rec.truth) {
+    for (const OtsSample& o : io.stream.ots) {
+      Quat q;
+      if (!o.visible || o.t_ns < tracking_start_ns || o.t_ns >= window_start_ns || !io.reference.at(o.t_ns, q))
+        continue;
+      sq += std::pow(so3::angle_between(q, o.q_OM), 2);
+      ++n;
+    }
+  } else if (set.ots_rate_hz) {
+    // Against the full-rate frames the filters were not given, at the instants the filters are
+    // scored (IMU2 samples over the same visible seconds): the thinned frames slerped between
+    // neighbours, the best the tracker alone offers there (and non-causal, unlike a filter).
+    OrientationSeries given = series_of(io.stream.ots);
+    given.max_gap_ns = static_cast<TimeNs>(1.5e9 / *set.ots_rate_hz);
+    for (const ImuSample& x : io.stream.imu) {
+      Quat q, g;
+      if (x.imu != ImuId::I2 || x.t_ns < visible_from_ns || x.t_ns >= window_start_ns ||
+          !io.reference.at(x.t_ns, q) || !given.at(x.t_ns, g))
+        continue;
+      sq += std::pow(so3::angle_between(q, g), 2);
+      ++n;
+    }
+  }
+  return n > 0 ? std::sqrt(sq / n) * kDegPerRad : std::numeric_limits<double>::quiet_NaN();
+}
+
+// The filter's configuration on a real rig.
+FilterConfig replay_filter_config(const Scenario& desc, const FilterSpec& spec, const VariantSetup& setup,
+                                  const ReplayResult& out) {
+  FilterSpec real = spec;
+  if (out.motion) {
+    // A real rig after the motion calibration: robust OTS updates for its outlier frames, and
+    // no online scale states where the gyro map was estimated and applied (its residual is
+    // the fit's uncertainty, 0.03-0.3 %, carried by the rate-proportional gyro noise).
+    if (!real.robust_probability) real.robust_probability = 0.99;
+    if (!real.estimate_gyro_scale && out.motion->map_applied) real.estimate_gyro_scale = false;
+  }
+  FilterConfig config = derive_filter_config(desc, real, setup);
+  config.noise.ots_orientation_sigma_per_rad_s = out.ots_sigma_per_rad_s;
+  if (out.motion) {
+    config.noise.gyroscope_noise_density = std::max(config.noise.gyroscope_noise_density, out.motion->gyro_density);
+    config.noise.gyroscope_noise_per_rad_s = out.motion->gyro_per_rad_s;
+  }
+  return config;
+}
+
+}  // namespace
+
+ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (set.occlude_s.empty()) throw std::invalid_argument("replay: at least one occlusion window is needed");
+  if (set.sensors.filters.empty()) throw std::invalid_argument("replay: no filter given");
+  ReplayResult out;
+  const TimeNs t0 = rec.t0_ns;
+  const TimeNs t_end = std::max(rec.stream.imu.back().t_ns, rec.stream.ots.back().t_ns);
+  out.tracking_start_ns = t0 + s_to_ns(set.rest_s);
+  const Windows windows = checked_windows(set, t0, t_end);
+  ReplayStreams io = replay_streams(rec, set, windows, out);
+  const FusionCalibration cal = replay_calibration(set, io.stream, out);
+  const Scenario desc = replay_description(set, io.stream);
   VariantSetup setup;
   setup.tracking_start_ns = out.tracking_start_ns;
   setup.ots_cov_theta_O = out.ots_cov_theta_O;
 
-  const std::vector<sensors::StreamEvent> events = sensors::arrival_order(stream);
+  const std::vector<sensors::StreamEvent> events = sensors::arrival_order(io.stream);
   TrackingVariantResult& v = out.variant;
   v.mc.runs.resize(windows.size());
   v.mc.traces.resize(windows.size());
   for (std::size_t k = 0; k < windows.size(); ++k) {
     RunMetrics& rm = v.mc.runs[k];
     rm.run = k;
-    // Raw OTS error while visible, against an independent truth only (against itself it is 0).
-    rm.rms_visible_raw_deg = std::numeric_limits<double>::quiet_NaN();
     const TimeNs visible_from = std::max(k > 0 ? windows[k - 1].second : out.tracking_start_ns,
                                          windows[k].first - s_to_ns(EvaluationWindow{}.visible_rms_s));
-    if (rec.truth) {
-      double sq = 0;
-      int n = 0;
-      for (const OtsSample& o : stream.ots) {
-        Quat q;
-        if (!o.visible || o.t_ns < out.tracking_start_ns || o.t_ns >= windows[k].first || !reference.at(o.t_ns, q))
-          continue;
-        sq += std::pow(so3::angle_between(q, o.q_OM), 2);
-        ++n;
-      }
-      if (n > 0) rm.rms_visible_raw_deg = std::sqrt(sq / n) * kDegPerRad;
-    } else if (set.ots_rate_hz) {
-      // Against the full-rate frames the filters were not given, at the instants the filters are
-      // scored (IMU2 samples over the same visible seconds): the thinned frames slerped between
-      // neighbours, the best the tracker alone offers there (and non-causal, unlike a filter).
-      OrientationSeries given = series_of(stream.ots);
-      given.max_gap_ns = static_cast<TimeNs>(1.5e9 / *set.ots_rate_hz);
-      double sq = 0;
-      int n = 0;
-      for (const ImuSample& x : stream.imu) {
-        Quat q, g;
-        if (x.imu != ImuId::I2 || x.t_ns < visible_from || x.t_ns >= windows[k].first || !reference.at(x.t_ns, q) ||
-            !given.at(x.t_ns, g))
-          continue;
-        sq += std::pow(so3::angle_between(q, g), 2);
-        ++n;
-      }
-      if (n > 0) rm.rms_visible_raw_deg = std::sqrt(sq / n) * kDegPerRad;
-    }
+    rm.rms_visible_raw_deg = raw_visible_rms_deg(rec, set, io, out.tracking_start_ns, visible_from, windows[k].first);
     std::size_t ref_points = 0;
     bool count_points = true;  // for the first filter only
     EvaluationInputs in;
-    in.stream = &stream;
+    in.stream = &io.stream;
     in.events = &events;
     in.window = {out.tracking_start_ns, windows[k].first, windows[k].second};
     // The visible phase of window k starts where window k-1 ended (the filter ran blind before).
     in.window.visible_from_ns = k > 0 ? windows[k - 1].second : out.tracking_start_ns;
-    in.reference = [&reference, &ref_points, &count_points, &windows, k](TimeNs t, Quat& q) {
+    in.reference = [&reference = io.reference, &ref_points, &count_points, &windows, k](TimeNs t, Quat& q) {
       const bool ok = reference.at(t, q);
       if (ok && count_points && t >= windows[k].first && t <= windows[k].second) ++ref_points;
       return ok;
@@ -402,23 +458,8 @@ ReplayResult replay(const Recording& rec, const ReplaySettings& set) {
     in.q_MI2 = cal.q_MI2;
     RunTraces& traces = v.mc.traces[k];
     FilterTrace ft;
-    for (std::size_t fi = 0; fi < desc.filters.size(); ++fi) {
-      const FilterSpec& spec = desc.filters[fi];
-      FilterSpec real = spec;
-      if (out.motion) {
-        // A real rig after the motion calibration: robust OTS updates for its outlier frames, and
-        // no online scale states where the gyro map was estimated and applied (its residual is
-        // the fit's uncertainty, 0.03-0.3 %, carried by the rate-proportional gyro noise).
-        if (!real.robust_probability) real.robust_probability = 0.99;
-        if (!real.estimate_gyro_scale && out.motion->map_applied) real.estimate_gyro_scale = false;
-      }
-      FilterConfig config = derive_filter_config(desc, real, setup);
-      config.noise.ots_orientation_sigma_per_rad_s = out.ots_sigma_per_rad_s;
-      if (out.motion) {
-        config.noise.gyroscope_noise_density = std::max(config.noise.gyroscope_noise_density, out.motion->gyro_density);
-        config.noise.gyroscope_noise_per_rad_s = out.motion->gyro_per_rad_s;
-      }
-      std::unique_ptr<Filter> filter = make_filter(spec.name, config, cal);
+    for (const FilterSpec& spec : desc.filters) {
+      std::unique_ptr<Filter> filter = make_filter(spec.name, replay_filter_config(desc, spec, setup, out), cal);
       // Traces of the first window's run only: the filters' runs are the same for every window.
       rm.filters.push_back(evaluate_filter(*filter, in, k == 0 ? &ft : nullptr));
       count_points = false;
