@@ -275,6 +275,31 @@ std::vector<Span> place_windows(const std::vector<Span>& movement, TimeNs tracki
   return out;
 }
 
+// Step 1 of the motion calibration, temporal: the offset to apply (given, estimated or 0), with
+// the note saying which and why.
+double time_offset_step(const calib::GyroIntegral& gyro, const std::vector<calib::OrientationIncrement>& inc,
+                        const MotionCalibrationSettings& set, MotionCalibrationResult& r) {
+  double offset = 0.0;
+  if (set.given_offset_s) {
+    offset = *set.given_offset_s;
+    r.offset_note = "given (--time-offset)";
+  } else if (set.time_offset) {
+    r.offset = calib::estimate_time_offset(gyro, inc, set.fit);
+    if (r.offset->at_search_limit) {
+      r.offset_note = "not applied: the best offset lies at the search limit (no usable motion?)";
+    } else if (!(r.offset->sigma_s <= set.max_offset_sigma_s)) {
+      r.offset_note = "not applied: too uncertain (sigma " + fmt("%.2f", r.offset->sigma_s * 1e3) + " ms > " +
+                      fmt("%.2f", set.max_offset_sigma_s * 1e3) + " ms; too little rotation)";
+    } else {
+      offset = r.offset->offset_s;
+      r.offset_note = "estimated and applied";
+    }
+  } else {
+    r.offset_note = "off";
+  }
+  return offset;
+}
+
 MotionCalibrationResult calibrate_from_motion(sensors::SampleStream& stream, Quat& q_MI2, TimeNs tracking_start,
                                               const MotionCalibrationSettings& set, const std::string& source) {
   MotionCalibrationResult r;
@@ -309,24 +334,7 @@ MotionCalibrationResult calibrate_from_motion(sensors::SampleStream& stream, Qua
   }
 
   // 1. Temporal.
-  double offset = 0.0;
-  if (set.given_offset_s) {
-    offset = *set.given_offset_s;
-    r.offset_note = "given (--time-offset)";
-  } else if (set.time_offset) {
-    r.offset = calib::estimate_time_offset(gyro, inc, set.fit);
-    if (r.offset->at_search_limit) {
-      r.offset_note = "not applied: the best offset lies at the search limit (no usable motion?)";
-    } else if (!(r.offset->sigma_s <= set.max_offset_sigma_s)) {
-      r.offset_note = "not applied: too uncertain (sigma " + fmt("%.2f", r.offset->sigma_s * 1e3) + " ms > " +
-                      fmt("%.2f", set.max_offset_sigma_s * 1e3) + " ms; too little rotation)";
-    } else {
-      offset = r.offset->offset_s;
-      r.offset_note = "estimated and applied";
-    }
-  } else {
-    r.offset_note = "off";
-  }
+  const double offset = time_offset_step(gyro, inc, set, r);
   r.offset_applied_s = offset;
 
   // 2. Spatial and gyro intrinsics at that offset.

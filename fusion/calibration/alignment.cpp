@@ -50,7 +50,16 @@ Quat average_rotation(std::span<const Quat> q) {
   return Quat(v(3), v(0), v(1), v(2)).normalized();
 }
 
-AlignmentResult align_axes(std::span<const AlignmentPose> poses, const AlignmentOptions& o) {
+namespace {
+
+// The poses' accelerations, their directions and R_OM, checked.
+struct PoseData {
+  std::vector<Vec3> a1, a2, u1, u2;
+  std::vector<Mat3> R;
+  std::size_t size() const { return R.size(); }
+};
+
+PoseData checked_poses(std::span<const AlignmentPose> poses, const AlignmentOptions& o) {
   std::ostringstream msg;
   const std::size_t need = std::max<std::size_t>(o.min_poses, 6);
   if (poses.size() < need) {
@@ -65,8 +74,12 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
     throw std::invalid_argument(msg.str());
   }
   const std::size_t n = poses.size();
-  std::vector<Vec3> a1(n), a2(n), u1(n), u2(n);
-  std::vector<Mat3> R(n);
+  PoseData d;
+  d.a1.resize(n);
+  d.a2.resize(n);
+  d.u1.resize(n);
+  d.u2.resize(n);
+  d.R.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const AlignmentPose& p = poses[i];
     const double qn = p.q_OM.coeffs().norm();
@@ -77,31 +90,52 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
           << ", a_I2 = " << vec_str(p.a_I2) << ", q_OM (x y z w) = " << vec_str(p.q_OM.coeffs()) << " with norm " << qn;
       throw std::invalid_argument(msg.str());
     }
-    a1[i] = p.a_I1;
-    a2[i] = p.a_I2;
-    u1[i] = p.a_I1.normalized();
-    u2[i] = p.a_I2.normalized();
-    R[i] = p.q_OM.normalized().toRotationMatrix();
+    d.a1[i] = p.a_I1;
+    d.a2[i] = p.a_I2;
+    d.u1[i] = p.a_I1.normalized();
+    d.u2[i] = p.a_I2.normalized();
+    d.R[i] = p.q_OM.normalized().toRotationMatrix();
   }
 
-  AlignmentResult out;
-  out.poses = n;
+  return d;
+}
 
-  // How far the a_I1 directions spread: did the OTS (and IMU1) move between poses?
+// How far the a_I1 directions spread: did the OTS (and IMU1) move between poses?
+struct A1Spread {
+  Eigen::SelfAdjointEigenSolver<Mat3> eig;  // of the directions' scatter, ascending
+  Vec3 principal;                           // the mean direction (principal to first order)
+  double lam_max = 0.0;
+};
+
+A1Spread a_I1_spread(const PoseData& d, const AlignmentOptions& o, AlignmentResult& out) {
+  const std::size_t n = d.size();
   Mat3 S1 = Mat3::Zero();
   Vec3 u1_mean = Vec3::Zero();
   for (std::size_t i = 0; i < n; ++i) {
-    S1 += u1[i] * u1[i].transpose();
-    u1_mean += u1[i];
+    S1 += d.u1[i] * d.u1[i].transpose();
+    u1_mean += d.u1[i];
   }
-  const Eigen::SelfAdjointEigenSolver<Mat3> eig1(S1);  // ascending
-  const Vec3 u1_principal = u1_mean.normalized();      // the mean direction (principal to first order)
-  const double lam1 = eig1.eigenvalues()(2);
+  A1Spread sp{Eigen::SelfAdjointEigenSolver<Mat3>(S1), u1_mean.normalized(), 0.0};
+  const auto& eig1 = sp.eig;
+  sp.lam_max = eig1.eigenvalues()(2);
+  const double lam1 = sp.lam_max;
   const double off_principal = (eig1.eigenvalues()(0) + eig1.eigenvalues()(1)) / lam1;
   out.a_I1_spread_rad = std::asin(std::min(1.0, std::sqrt(std::max(0.0, off_principal))));
   out.ots_moved = out.a_I1_spread_rad > o.ots_still_max_spread_rad;
   out.OI1_observable_dof = out.ots_moved ? 3 : 2;
 
+  return sp;
+}
+
+// The closed-form start of Eq. (2)'s least squares.
+AlignmentState closed_form(const PoseData& d, const A1Spread& sp, bool ots_moved, const AlignmentOptions& o) {
+  const std::size_t n = d.size();
+  const auto& u1 = d.u1;
+  const auto& u2 = d.u2;
+  const auto& R = d.R;
+  const auto& eig1 = sp.eig;
+  const double lam1 = sp.lam_max;
+  const Vec3& u1_principal = sp.principal;
   // Closed form. Eq. (2) is linear in vec(Y) and vec(X) (column-major):
   //   (u1^T (x) I) vec(Y) - (u2^T (x) R_i) vec(X) = 0.
   // Eliminate Y by projecting onto the complement of its columns. A_Y^T A_Y = S1 (x) I, inverted
@@ -120,7 +154,7 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
   const double spread_tol = std::sin(o.ots_still_max_spread_rad);
   for (int k = 0; k < 3; ++k) {
     const double lam = eig1.eigenvalues()(k);
-    const bool used = k == 2 || (out.ots_moved && std::sqrt(lam / lam1) > spread_tol);
+    const bool used = k == 2 || (ots_moved && std::sqrt(lam / lam1) > spread_tol);
     if (used) S1_pinv += eig1.eigenvectors().col(k) * eig1.eigenvectors().col(k).transpose() / lam;
   }
   Eigen::MatrixXd G_pinv = Eigen::MatrixXd::Zero(9, 9);
@@ -133,7 +167,7 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
   if (X0.determinant() < 0) X0 = -X0;
   AlignmentState s;
   s.X = project_to_so3(X0);
-  if (out.ots_moved) {
+  if (ots_moved) {
     Mat3 H = Mat3::Zero();
     for (std::size_t i = 0; i < n; ++i) H += (R[i] * s.X * u2[i]) * u1[i].transpose();
     s.Y = kabsch(H);
@@ -149,30 +183,18 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
     s.Y = Quat::FromTwoVectors(Y_prior * u1_principal, g_O).toRotationMatrix() * Y_prior;
   }
 
-  // Nonlinear least squares on the rotations, unweighted. Every Jacobian row of pose i lies
-  // across gravity g_i (a rotation moves a vector perpendicular to itself), and across gravity the
-  // residual noise is isotropic (accelerometer noise, plus the OTS's angular noise eps x g_i),
-  // so plain least squares is already the weighted (efficient) one. Estimating a full 3x3 weight
-  // from the same residuals would instead bias the covariance low (by ~1 + 10/N).
-  // With the OTS still, a_I1 is one vector seen N times: fit its mean, so that IMU1's noise only
-  // tilts R_OI1 (accounted for below) instead of entering R_MI2 and gravity in O pose by pose.
-  std::vector<Vec3> a1_fit = a1;
-  double a1_norm_mean = 0.0;
-  for (const Vec3& v : a1) a1_norm_mean += v.norm() / static_cast<double>(n);
-  if (!out.ots_moved) std::fill(a1_fit.begin(), a1_fit.end(), Vec3(a1_norm_mean * u1_principal));
-  AlignmentProblem problem{a1_fit, a2, R, u1_principal, out.ots_moved, o.gravity};
-  detail::LmOptions lm;
-  lm.max_iterations = o.max_iterations;
-  const detail::LmReport rep = detail::levenberg_marquardt(problem, s, lm);
-  out.iterations = rep.iterations;
-  out.converged = rep.converged;
+  return s;
+}
 
-  // Still OTS: put R_OI1's unobservable rotation about gravity back to the prior's.
-  if (!out.ots_moved) {
-    const Mat3 Y_prior = o.q_OI1_prior.normalized().toRotationMatrix();
-    s.Y = Quat::FromTwoVectors(Y_prior * u1_principal, s.Y * u1_principal).toRotationMatrix() * Y_prior;
-  }
-
+// Residual statistics, the information matrix and the observability checks (which throw).
+Eigen::MatrixXd information_checked(AlignmentProblem& problem, const AlignmentState& s, const PoseData& d,
+                                    const std::vector<Vec3>& a1_fit, const AlignmentOptions& o, AlignmentResult& out) {
+  const std::size_t n = d.size();
+  const auto& a1 = d.a1;
+  const auto& a2 = d.a2;
+  const auto& u2 = d.u2;
+  const auto& R = d.R;
+  std::ostringstream msg;
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   problem.evaluate(s, r, &J);
@@ -225,6 +247,15 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
     throw std::invalid_argument(msg.str());
   }
 
+  return info;
+}
+
+// The covariances of R_MI2, R_OI1 and gravity in O from the information.
+void fill_covariances(const Eigen::MatrixXd& info, const AlignmentProblem& problem, const AlignmentState& s,
+                      const PoseData& d, const Vec3& u1_principal, AlignmentResult& out) {
+  const std::size_t n = d.size();
+  const auto& u1 = d.u1;
+  const Eigen::Index ny = problem.n_params() - 3;
   const Eigen::MatrixXd cov = info.ldlt().solve(Eigen::MatrixXd::Identity(info.rows(), info.cols()));
   const Eigen::MatrixXd B = problem.y_basis(s);
   out.cov_MI2 = cov.topLeftCorner(3, 3);
@@ -246,6 +277,49 @@ AlignmentResult align_axes(std::span<const AlignmentPose> poses, const Alignment
     out.cov_gravity_dir_O = hg * cov_y * hg.transpose();
     out.cov_OI1 = cov_y + hg * s.Y * cov_u1 * s.Y.transpose() * hg.transpose();
   }
+
+}
+
+}  // namespace
+
+AlignmentResult align_axes(std::span<const AlignmentPose> poses, const AlignmentOptions& o) {
+  const PoseData d = checked_poses(poses, o);
+  const std::size_t n = d.size();
+  const auto& a1 = d.a1;
+  const auto& a2 = d.a2;
+  const auto& R = d.R;
+  AlignmentResult out;
+  out.poses = n;
+  const A1Spread sp = a_I1_spread(d, o, out);
+  const Vec3& u1_principal = sp.principal;
+  AlignmentState s = closed_form(d, sp, out.ots_moved, o);
+
+  // Nonlinear least squares on the rotations, unweighted. Every Jacobian row of pose i lies
+  // across gravity g_i (a rotation moves a vector perpendicular to itself), and across gravity the
+  // residual noise is isotropic (accelerometer noise, plus the OTS's angular noise eps x g_i),
+  // so plain least squares is already the weighted (efficient) one. Estimating a full 3x3 weight
+  // from the same residuals would instead bias the covariance low (by ~1 + 10/N).
+  // With the OTS still, a_I1 is one vector seen N times: fit its mean, so that IMU1's noise only
+  // tilts R_OI1 (accounted for below) instead of entering R_MI2 and gravity in O pose by pose.
+  std::vector<Vec3> a1_fit = a1;
+  double a1_norm_mean = 0.0;
+  for (const Vec3& v : a1) a1_norm_mean += v.norm() / static_cast<double>(n);
+  if (!out.ots_moved) std::fill(a1_fit.begin(), a1_fit.end(), Vec3(a1_norm_mean * u1_principal));
+  AlignmentProblem problem{a1_fit, a2, R, u1_principal, out.ots_moved, o.gravity};
+  detail::LmOptions lm;
+  lm.max_iterations = o.max_iterations;
+  const detail::LmReport rep = detail::levenberg_marquardt(problem, s, lm);
+  out.iterations = rep.iterations;
+  out.converged = rep.converged;
+
+  // Still OTS: put R_OI1's unobservable rotation about gravity back to the prior's.
+  if (!out.ots_moved) {
+    const Mat3 Y_prior = o.q_OI1_prior.normalized().toRotationMatrix();
+    s.Y = Quat::FromTwoVectors(Y_prior * u1_principal, s.Y * u1_principal).toRotationMatrix() * Y_prior;
+  }
+
+  const Eigen::MatrixXd info = information_checked(problem, s, d, a1_fit, o, out);
+  fill_covariances(info, problem, s, d, u1_principal, out);
 
   // Table 3: Eq. (2) pose by pose, with each pose's own a_I1.
   out.residuals_g0.resize(n);

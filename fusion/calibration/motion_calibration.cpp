@@ -287,25 +287,28 @@ GyroMapEstimate estimate_gyro_map(const GyroIntegral& gyro, std::span<const Orie
   return e;
 }
 
-OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const OrientationIncrement> inc, double offset_s,
-                                    const Mat3& G, const Vec3& bias, double gyro_noise_density,
-                                    const MotionCalibrationOptions& o) {
-  OtsNoiseEstimate e;
-  const TimeNs d = offset_ns(offset_s);
-  // Per increment: the speed, and the residual over it and over it and the next L - 1 contiguous
-  // ones (lags L = 1, 2, 4, 8, 16: 50-800 ms at 20 Hz). Per axis, E r^2 = 2 sigma_ots^2 + q L dt:
-  // the OTS noise enters once per end, the gyro's error (white noise and what grows with the
-  // rate) with the interval's length. A tracker's error is often correlated over tens of ms too,
-  // which also grows with short lags and then stops: q is taken from the two longest lags with
-  // enough data, where that has settled, and what the filters meet over one frame interval
-  // beyond q dt is the OTS's.
-  constexpr std::array<int, 5> kLags = {1, 2, 4, 8, 16};
-  struct Point {
-    double rate, dt;
-    std::array<double, 5> r;  // |r|^2 per lag; NaN where the increments are not contiguous
-  };
-  std::vector<Point> pts;
-  double sum_r2 = 0.0;
+namespace {
+
+// Per increment: the speed, and the residual over it and over it and the next L - 1 contiguous
+// ones (lags L = 1, 2, 4, 8, 16: 50-800 ms at 20 Hz). Per axis, E r^2 = 2 sigma_ots^2 + q L dt:
+// the OTS noise enters once per end, the gyro's error (white noise and what grows with the
+// rate) with the interval's length. A tracker's error is often correlated over tens of ms too,
+// which also grows with short lags and then stops: q is taken from the two longest lags with
+// enough data, where that has settled, and what the filters meet over one frame interval
+// beyond q dt is the OTS's.
+constexpr std::array<int, 5> kLags = {1, 2, 4, 8, 16};
+
+struct ResidualPoint {
+  double rate, dt;
+  std::array<double, 5> r;  // |r|^2 per lag; NaN where the increments are not contiguous
+};
+
+// The increments' residual points against the gyro (shifted by d, mapped by G, less the bias);
+// `sum_r2` gets the sum of the one-interval |r|^2.
+std::vector<ResidualPoint> residual_points(const GyroIntegral& gyro, std::span<const OrientationIncrement> inc, TimeNs d,
+                                           const Mat3& G, const Vec3& bias, double& sum_r2) {
+  std::vector<ResidualPoint> pts;
+  sum_r2 = 0.0;
   const auto residual2 = [&](TimeNs t0, TimeNs t1, const Quat& q0, const Quat& q1, double* rate) {
     Quat dq;
     if (!gyro.rotation(t0 + d, t1 + d, G, bias, dq)) return std::numeric_limits<double>::quiet_NaN();
@@ -314,7 +317,7 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
   };
   for (std::size_t i = 0; i < inc.size(); ++i) {
     const OrientationIncrement& k = inc[i];
-    Point p{};
+    ResidualPoint p{};
     p.dt = ns_to_s(k.t1_ns - k.t0_ns);
     p.r.fill(std::numeric_limits<double>::quiet_NaN());
     p.r[0] = residual2(k.t0_ns, k.t1_ns, k.q0_OM, k.q1_OM, &p.rate);
@@ -329,60 +332,76 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
     sum_r2 += p.r[0];
     pts.push_back(p);
   }
+  return pts;
+}
+
+// Robust per-axis variance of a set of |r|^2 (3 axes): the median of a chi2(3) is 2.366 times
+// the per-axis variance, and a real tracker's outlier frames (a few %) leave the median alone.
+double robust_var(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid / 2.366;
+}
+
+struct LagSplit {
+  double ots, gyro_q, dt;  // sigma_ots^2 per axis, gyro variance rate per axis [rad^2/s]
+  std::array<double, 5> m;  // per-axis residual variance per lag (NaN: too few)
+};
+
+// The residual variance of points [lo, hi) split into the OTS's share and the gyro's growth.
+LagSplit split_lags(const std::vector<ResidualPoint>& pts, std::size_t lo, std::size_t hi, double gyro_noise_density) {
+  LagSplit sp{};
+  sp.m.fill(std::numeric_limits<double>::quiet_NaN());
+  double dt = 0;
+  for (std::size_t i = lo; i < hi; ++i) dt += pts[i].dt;
+  sp.dt = dt / static_cast<double>(hi - lo);
+  int top = -1;
+  for (std::size_t li = 0; li < kLags.size(); ++li) {
+    std::vector<double> v;
+    for (std::size_t i = lo; i < hi; ++i)
+      if (std::isfinite(pts[i].r[li])) v.push_back(pts[i].r[li]);
+    if (v.size() >= 10) {
+      sp.m[li] = robust_var(v);
+      top = static_cast<int>(li);
+    }
+  }
+  if (top >= 1) {
+    const auto a = static_cast<std::size_t>(top - 1), b = static_cast<std::size_t>(top);
+    sp.gyro_q = std::max(0.0, (sp.m[b] - sp.m[a]) / (static_cast<double>(kLags[b] - kLags[a]) * sp.dt));
+    // The OTS's share: what one interval holds beyond the long-lag gyro growth, or what the two
+    // shortest lags extrapolate to at zero length (m1 = 2 s^2 + q dt, m2 = 2 s^2 + 2 q dt),
+    // whichever is larger. A gyro error growing faster than a random walk (an unmodelled scale
+    // error) makes both too small, the first by more; the larger is the safer figure.
+    sp.ots = std::max({0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0, (2.0 * sp.m[0] - sp.m[1]) / 2.0});
+  } else {  // one lag: all but the gyro's white noise is the OTS's
+    sp.gyro_q = gyro_noise_density * gyro_noise_density;
+    sp.ots = std::max(0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0);
+  }
+  return sp;
+}
+
+}  // namespace
+
+OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const OrientationIncrement> inc, double offset_s,
+                                    const Mat3& G, const Vec3& bias, double gyro_noise_density,
+                                    const MotionCalibrationOptions& o) {
+  OtsNoiseEstimate e;
+  const TimeNs d = offset_ns(offset_s);
+  double sum_r2 = 0.0;
+  std::vector<ResidualPoint> pts = residual_points(gyro, inc, d, G, bias, sum_r2);
   e.increments = pts.size();
   if (pts.size() < 30) return e;
   e.rms_residual_rad = std::sqrt(sum_r2 / (3.0 * static_cast<double>(pts.size())));
-  std::sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.rate < b.rate; });
-  // Robust per-axis variance of a set of |r|^2 (3 axes): the median of a chi2(3) is 2.366 times
-  // the per-axis variance, and a real tracker's outlier frames (a few %) leave the median alone.
-  const auto robust_var = [](std::vector<double> v) {
-    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-    auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-    std::nth_element(v.begin(), mid, v.end());
-    return *mid / 2.366;
-  };
-  struct Split {
-    double ots, gyro_q, dt;  // sigma_ots^2 per axis, gyro variance rate per axis [rad^2/s]
-    std::array<double, 5> m;  // per-axis residual variance per lag (NaN: too few)
-  };
-  const auto split = [&](std::size_t lo, std::size_t hi) {
-    Split sp{};
-    sp.m.fill(std::numeric_limits<double>::quiet_NaN());
-    double dt = 0;
-    for (std::size_t i = lo; i < hi; ++i) dt += pts[i].dt;
-    sp.dt = dt / static_cast<double>(hi - lo);
-    int top = -1;
-    for (std::size_t li = 0; li < kLags.size(); ++li) {
-      std::vector<double> v;
-      for (std::size_t i = lo; i < hi; ++i)
-        if (std::isfinite(pts[i].r[li])) v.push_back(pts[i].r[li]);
-      if (v.size() >= 10) {
-        sp.m[li] = robust_var(v);
-        top = static_cast<int>(li);
-      }
-    }
-    if (top >= 1) {
-      const auto a = static_cast<std::size_t>(top - 1), b = static_cast<std::size_t>(top);
-      sp.gyro_q = std::max(0.0, (sp.m[b] - sp.m[a]) / (static_cast<double>(kLags[b] - kLags[a]) * sp.dt));
-      // The OTS's share: what one interval holds beyond the long-lag gyro growth, or what the two
-      // shortest lags extrapolate to at zero length (m1 = 2 s^2 + q dt, m2 = 2 s^2 + 2 q dt),
-      // whichever is larger. A gyro error growing faster than a random walk (an unmodelled scale
-      // error) makes both too small, the first by more; the larger is the safer figure.
-      sp.ots = std::max({0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0, (2.0 * sp.m[0] - sp.m[1]) / 2.0});
-    } else {  // one lag: all but the gyro's white noise is the OTS's
-      sp.gyro_q = gyro_noise_density * gyro_noise_density;
-      sp.ots = std::max(0.0, (sp.m[0] - sp.gyro_q * sp.dt) / 2.0);
-    }
-    return sp;
-  };
+  std::sort(pts.begin(), pts.end(), [](const ResidualPoint& a, const ResidualPoint& b) { return a.rate < b.rate; });
   // At rest (below min_moving_rate) the OTS is often far better than in motion, and a line
   // through both would be pulled down to the rest figure by its many precise points: the rest is
   // reported apart and the lines are fitted to the moving increments only.
   const auto first_moving = static_cast<std::size_t>(
-      std::lower_bound(pts.begin(), pts.end(), o.min_moving_rate_rad_s, [](const Point& p, double r) { return p.rate < r; }) -
+      std::lower_bound(pts.begin(), pts.end(), o.min_moving_rate_rad_s, [](const ResidualPoint& p, double r) { return p.rate < r; }) -
       pts.begin());
   if (first_moving >= 10) {
-    const Split rest = split(0, first_moving);
+    const LagSplit rest = split_lags(pts, 0, first_moving, gyro_noise_density);
     e.rest_sigma_rad = std::sqrt(rest.ots);
     e.rest_increments = first_moving;
   }
@@ -406,7 +425,7 @@ OtsNoiseEstimate estimate_ots_noise(const GyroIntegral& gyro, std::span<const Or
     for (std::size_t i = lo; i < hi; ++i) w2 += pts[i].rate * pts[i].rate;
     const double n = static_cast<double>(hi - lo);
     w2 /= n;
-    const Split sp = split(lo, hi);
+    const LagSplit sp = split_lags(pts, lo, hi, gyro_noise_density);
     OtsNoiseEstimate::Bin bin{std::sqrt(w2), std::sqrt(sp.ots), hi - lo, std::sqrt(sp.gyro_q), {}};
     for (std::size_t li = 0; li < kLags.size(); ++li)
       if (std::isfinite(sp.m[li])) bin.lag_sigma_rad.emplace_back(kLags[li], std::sqrt(sp.m[li]));

@@ -88,6 +88,33 @@ RawImuStream raw_stream_from_samples(std::span<const ImuSample> samples, ImuId i
   return out;
 }
 
+namespace {
+
+// The declared rest must really be one: a window inside it far noisier than the typical one
+// means the instrument moved before Tinit was over.
+void check_initial_rest(const RawImuStream& stream, const std::vector<double>& var_norm, std::size_t h,
+                        std::size_t n_init, double var_init, const StaticDetectorOptions& o) {
+  const TimeNs t0 = stream.t_ns.front();
+  std::ostringstream msg;
+  std::vector<double> inside(var_norm.begin() + static_cast<std::ptrdiff_t>(h),
+                             var_norm.begin() + static_cast<std::ptrdiff_t>(n_init - h));
+  const auto max_it = std::max_element(inside.begin(), inside.end());
+  const std::size_t i_max = h + static_cast<std::size_t>(max_it - inside.begin());
+  const double v_max = *max_it;
+  std::nth_element(inside.begin(), inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2), inside.end());
+  const double median = inside[inside.size() / 2];
+  const double reference = median > 0.0 ? median : var_init;
+  if (v_max > o.threshold_multiplier * reference) {
+    msg << "detect_static_intervals: the initial rest is not at rest: the window at t = "
+        << ns_to_s(stream.t_ns[i_max] - t0) << " s has variance norm " << v_max
+        << ", more than threshold_multiplier (" << o.threshold_multiplier << ") times the median window's " << median
+        << "; the rest is shorter than init_rest_s = " << o.init_rest_s << " s";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+}  // namespace
+
 StaticDetection detect_static_intervals(const RawImuStream& stream, const StaticDetectorOptions& o) {
   validate(stream, o);
   const std::size_t n = stream.accel.size();
@@ -148,25 +175,7 @@ StaticDetection detect_static_intervals(const RawImuStream& stream, const Static
   for (std::size_t i = 0; i < n_init; ++i)
     if (sample_saturated(i)) saturation_error(i, "in the initial rest");
 
-  // The declared rest must really be one: a window inside it far noisier than the typical one
-  // means the instrument moved before Tinit was over.
-  {
-    std::vector<double> inside(var_norm.begin() + static_cast<std::ptrdiff_t>(h),
-                               var_norm.begin() + static_cast<std::ptrdiff_t>(n_init - h));
-    const auto max_it = std::max_element(inside.begin(), inside.end());
-    const std::size_t i_max = h + static_cast<std::size_t>(max_it - inside.begin());
-    const double v_max = *max_it;
-    std::nth_element(inside.begin(), inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2), inside.end());
-    const double median = inside[inside.size() / 2];
-    const double reference = median > 0.0 ? median : var_init;
-    if (v_max > o.threshold_multiplier * reference) {
-      msg << "detect_static_intervals: the initial rest is not at rest: the window at t = "
-          << ns_to_s(stream.t_ns[i_max] - t0) << " s has variance norm " << v_max
-          << ", more than threshold_multiplier (" << o.threshold_multiplier << ") times the median window's " << median
-          << "; the rest is shorter than init_rest_s = " << o.init_rest_s << " s";
-      throw std::invalid_argument(msg.str());
-    }
-  }
+  check_initial_rest(stream, var_norm, h, n_init, var_init, o);
 
   auto is_static = [&](std::size_t i) {
     if (!(var_norm[i] < out.threshold)) return false;
