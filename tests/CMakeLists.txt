@@ -69,6 +69,22 @@ add_test(NAME catch.every_case_once COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTE
   ${catch_executables})
 set_tests_properties(catch.every_case_once PROPERTIES LABELS unit)
 
+# The size limits of the house: no source file above 700 lines, no function above 120.
+add_executable(source_sizes style/source_sizes.cpp)
+otsimu_target_defaults(source_sizes)
+add_test(NAME style.source_sizes COMMAND source_sizes ${PROJECT_SOURCE_DIR}/fusion ${PROJECT_SOURCE_DIR}/sim
+  ${PROJECT_SOURCE_DIR}/bench ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/fuzz)
+# ... and the check itself finds a long body (with braces in strings and comments around it) and
+# a long file.
+add_test(NAME style.source_sizes_finds_offenders COMMAND sh -c [=[
+  d=$(mktemp -d) && trap 'rm -rf "$d"' EXIT &&
+  { echo 'int f(int x) {'; i=0; while [ $i -lt 121 ]; do echo '  x += 1;  // }'; i=$((i+1)); done;
+    echo '  return x; }'; echo 'const char* s = "{";'; echo 'struct S { int g() const { return 1; } };'; } > "$d/long.cpp" &&
+  out=$("$1" "$d"); test $? -eq 1 && echo "$out" | grep -q 'long.cpp:1: function of 123 lines' &&
+  ! echo "$out" | grep -q 'file of' &&
+  "$1" --max-file 100 "$d" | grep -q 'file of 125 lines']=] sh $<TARGET_FILE:source_sizes>)
+set_tests_properties(style.source_sizes style.source_sizes_finds_offenders PROPERTIES LABELS unit)
+
 # The command line: exit codes and messages for bad input, nothing written to --out on error.
 if(TARGET otsimu)
   set(expect ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect.sh)
