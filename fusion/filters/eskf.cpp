@@ -27,71 +27,71 @@ auto small_product(const A& a, const B& b) {
 }  // namespace
 
 template <int N>
+typename EskfFilterT<N>::Setup EskfFilterT<N>::make_setup(const FilterConfig& config,
+                                                          const FusionCalibration& calibration) {
+  config.validate();
+  Setup s;
+  s.config = config;
+  s.calib = calibration;
+  s.R_MI2 = calibration.q_MI2.normalized().toRotationMatrix();
+  s.R_OI1 = calibration.q_OI1.normalized().toRotationMatrix();
+  s.R_ots = ots_orientation_covariance(config.noise);
+  const ContinuousNoise c = continuous_noise(config.noise);
+  s.gyro_psd = c.gyro_white_psd;
+  s.gyro_rate_psd = c.gyro_rate_psd;
+  s.bias_psd = c.gyro_bias_psd;
+  s.scale_psd = c.gyro_scale_psd;
+  s.accel_psd = c.accel_white_psd;
+  s.gate = chi2_quantile(config.eskf.gate_probability, 3);
+  s.tilt_gate = s.gate;
+  s.robust_nis = config.eskf.robust_probability > 0.0 ? chi2_quantile(config.eskf.robust_probability, 3) : 0.0;
+  s.capacity = config.eskf.history_capacity;
+  s.pending_capacity = config.eskf.pending_capacity;
+  return s;
+}
+
+template <int N>
 EskfFilterT<N>::EskfFilterT(const FilterConfig& config, const FusionCalibration& calibration)
-    : config_(config), calib_(calibration) {
-  config_.validate();
-  R_MI2_ = calib_.q_MI2.normalized().toRotationMatrix();
-  R_OI1_ = calib_.q_OI1.normalized().toRotationMatrix();
-  R_ots_ = ots_orientation_covariance(config_.noise);
-  const ContinuousNoise c = continuous_noise(config_.noise);
-  gyro_psd_ = c.gyro_white_psd;
-  gyro_rate_psd_ = c.gyro_rate_psd;
-  bias_psd_ = c.gyro_bias_psd;
-  scale_psd_ = c.gyro_scale_psd;
-  accel_psd_ = c.accel_white_psd;
-  gate_ = chi2_quantile(config_.eskf.gate_probability, 3);
-  tilt_gate_ = gate_;
-  robust_nis_ = config_.eskf.robust_probability > 0.0 ? chi2_quantile(config_.eskf.robust_probability, 3) : 0.0;
-  capacity_ = config_.eskf.history_capacity;
-  pending_capacity_ = config_.eskf.pending_capacity;
-  ring_.resize(static_cast<std::size_t>(capacity_));
-  pending_.resize(static_cast<std::size_t>(pending_capacity_));
+    : setup_(make_setup(config, calibration)) {
+  run_.ring.resize(static_cast<std::size_t>(setup_.capacity));
+  run_.pending.resize(static_cast<std::size_t>(setup_.pending_capacity));
 }
 
 template <int N>
 void EskfFilterT<N>::reset() {
-  head_ = count_ = 0;
-  pending_head_ = pending_count_ = 0;
-  imu_guards_.reset();
-  ots_guard_.reset();
-  have_a1_ = have_a2_ = false;
-  occluded_ = false;
-  have_tilt_ = false;
-  tilt_count_ = 0;
-  consecutive_gated_ = 0;
-  have_position_ = false;
-  p_OM_O_.setZero();
-  adaptive_R_.setZero();
-  adaptive_count_ = 0;
-  diag_ = FilterDiagnostics{};
+  // A fresh run that keeps the buffers (moving vectors allocates nothing).
+  Run fresh;
+  fresh.ring = std::move(run_.ring);
+  fresh.pending = std::move(run_.pending);
+  run_ = std::move(fresh);
 }
 
 template <int N>
 typename EskfFilterT<N>::Entry& EskfFilterT<N>::push() {
-  if (count_ < capacity_) {
-    ++count_;
+  if (run_.count < setup_.capacity) {
+    ++run_.count;
   } else {
-    head_ = slot(1);
+    run_.head = slot(1);
   }
-  return at(count_ - 1);
+  return at(run_.count - 1);
 }
 
 template <int N>
 void EskfFilterT<N>::initialise(State& x, const Quat& q_OM) const {
   x.q_OM = q_OM.normalized();
-  x.b = calib_.gyro_bias_I2;
+  x.b = setup_.calib.gyro_bias_I2;
   x.s.setZero();
   x.m.setZero();
   x.P.setZero();
-  x.P.template topLeftCorner<3, 3>() = R_ots_;
-  const double sb = config_.initial_gyro_bias_sigma_rad_s;
+  x.P.template topLeftCorner<3, 3>() = setup_.R_ots;
+  const double sb = setup_.config.initial_gyro_bias_sigma_rad_s;
   x.P.template block<3, 3>(3, 3) = Mat3::Identity() * (sb * sb);
   if constexpr (N >= 9) {
-    const double ss = config_.eskf.initial_gyro_scale_sigma;
+    const double ss = setup_.config.eskf.initial_gyro_scale_sigma;
     x.P.template block<3, 3>(6, 6) = Mat3::Identity() * (ss * ss);
   }
   if constexpr (N == 12) {
-    const double sm = config_.eskf.initial_gyro_misalignment_sigma_rad;
+    const double sm = setup_.config.eskf.initial_gyro_misalignment_sigma_rad;
     x.P.template block<3, 3>(9, 9) = Mat3::Identity() * (sm * sm);
   }
   x.initialised = true;
@@ -117,8 +117,8 @@ void EskfFilterT<N>::propagate(const State& from, const Vec3& gyro_I2, double dt
   } else {
     B = -step.A;
   }
-  const double q_theta = (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * dt_s;  // noise.hpp
-  detail::propagate_error_covariance<N>(from.P, B, q_theta, bias_psd_ * dt_s, scale_psd_ * dt_s, to.P);
+  const double q_theta = (setup_.gyro_psd + setup_.gyro_rate_psd * omega.squaredNorm()) * dt_s;  // noise.hpp
+  detail::propagate_error_covariance<N>(from.P, B, q_theta, setup_.bias_psd * dt_s, setup_.scale_psd * dt_s, to.P);
   to.q_OM = step.q_OM;
   to.b = from.b;
   to.s = from.s;
@@ -151,7 +151,7 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   const Mat3 S = HPHt + R;
   detail::Cholesky3 chol;
   if (!chol.compute(S)) {
-    ++diag_.numerical_repairs;
+    ++run_.diag.numerical_repairs;
     return UpdateResult::kFailed;
   }
   nis = r.dot(chol.solve(r));
@@ -204,25 +204,25 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
 // Beyond the limits the pair is skipped.
 template <int N>
 bool EskfFilterT<N>::apply_tilt(Entry& e) {
-  const TiltOptions& o = config_.eskf.tilt;
+  const TiltOptions& o = setup_.config.eskf.tilt;
   // Extended Eq. (1): a = M (s - b) per IMU (M = I unless the ellipsoid model was fitted).
-  const Vec3 a1 = calib_.accel_correction_I1 * (e.a_I1 - calib_.accel_bias_I1);
-  const Vec3 a2 = calib_.accel_correction_I2 * (e.a_I2 - calib_.accel_bias_I2);
+  const Vec3 a1 = setup_.calib.accel_correction_I1 * (e.a_I1 - setup_.calib.accel_bias_I1);
+  const Vec3 a2 = setup_.calib.accel_correction_I2 * (e.a_I2 - setup_.calib.accel_bias_I2);
   const double n1 = a1.norm(), n2 = a2.norm();
   const double dev = std::max(std::abs(n1 - kStandardGravity), std::abs(n2 - kStandardGravity)) / kStandardGravity;
   const double rate = (e.gyro_I2 - e.x.b).norm();
   if (!(dev <= o.max_norm_deviation_g0) || !(rate <= o.max_rate_rad_s) || e.dt_s <= 0.0) return false;
-  const double accel_var = accel_psd_ / e.dt_s;  // one sample: (density / sqrt(dt))^2
+  const double accel_var = setup_.accel_psd / e.dt_s;  // one sample: (density / sqrt(dt))^2
   const double white = accel_var / (n1 * n1) + accel_var / (n2 * n2);
   double var = white + o.misalignment_sigma_rad * o.misalignment_sigma_rad;
-  if (calib_.tilt_sigma_rad >= 0.0) {
+  if (setup_.calib.tilt_sigma_rad >= 0.0) {
     // The calibration's error is systematic, the same for every update of an occlusion (the pose
     // and the biases change little): n updates z_i = x + e + w_i, var(e) = s^2, var(w_i) = w^2,
     // carry the information n / (n s^2 + w^2) of their mean, not n / (s^2 + w^2). Processed one at
     // a time as if independent, the n-th update gets that exactly with
     //   V_n = (n s^2 + w^2) ((n - 1) s^2 + w^2) / w^2,
     // since sum_{i<=n} 1 / V_i = n / (n s^2 + w^2).
-    const double s2 = calib_.tilt_sigma_rad * calib_.tilt_sigma_rad;
+    const double s2 = setup_.calib.tilt_sigma_rad * setup_.calib.tilt_sigma_rad;
     const double n = static_cast<double>(std::max(e.tilt_n, 1));
     var = white > 0.0 ? (n * s2 + white) * ((n - 1.0) * s2 + white) / white : s2;
   }
@@ -231,57 +231,57 @@ bool EskfFilterT<N>::apply_tilt(Entry& e) {
 
   // (with mounting states, the accelerometer turns with the gyro: R_MI2 Exp(m); its H block for m
   // is left out, the tilt update then informs the orientation only)
-  const models::TiltPrediction tp = models::tilt_model(e.x.q_OM, mounting(e.x), R_OI1_, a1, a2);
+  const models::TiltPrediction tp = models::tilt_model(e.x.q_OM, mounting(e.x), setup_.R_OI1, a1, a2);
   Eigen::Matrix<double, 3, N> H = Eigen::Matrix<double, 3, N>::Zero();
   H.template leftCols<3>() = tp.H_theta;
   const Vec3 r = tp.z_O - tp.h_O;
   double nis = 0.0;
-  return kalman_update(e.x, H, HShape::kThetaOnly, r, Mat3::Identity() * var, tilt_gate_, nis) ==
+  return kalman_update(e.x, H, HShape::kThetaOnly, r, Mat3::Identity() * var, setup_.tilt_gate, nis) ==
          UpdateResult::kAccepted;
 }
 
 template <int N>
 void EskfFilterT<N>::try_tilt_at_newest() {
-  const TiltOptions& o = config_.eskf.tilt;
-  if (!o.enabled || count_ == 0 || !have_a1_ || !have_a2_) return;
-  Entry& e = at(count_ - 1);
-  if (!e.has_gyro || !e.x.initialised || a1_t_ != e.t_ns || a2_t_ != e.t_ns) return;
-  if (o.only_when_occluded && !occluded_) return;
-  if (have_tilt_ && ns_to_s(e.t_ns - last_tilt_t_) < o.min_interval_s) return;
-  e.a_I1 = a1_;
-  e.a_I2 = a2_;
-  e.tilt_n = tilt_count_ + 1;
+  const TiltOptions& o = setup_.config.eskf.tilt;
+  if (!o.enabled || run_.count == 0 || !run_.have_a1 || !run_.have_a2) return;
+  Entry& e = at(run_.count - 1);
+  if (!e.has_gyro || !e.x.initialised || run_.a1_t != e.t_ns || run_.a2_t != e.t_ns) return;
+  if (o.only_when_occluded && !run_.occluded) return;
+  if (run_.have_tilt && ns_to_s(e.t_ns - run_.last_tilt_t) < o.min_interval_s) return;
+  e.a_I1 = run_.a1;
+  e.a_I2 = run_.a2;
+  e.tilt_n = run_.tilt_count + 1;
   if (apply_tilt(e)) {
-    tilt_count_ = e.tilt_n;
+    run_.tilt_count = e.tilt_n;
     e.tilt_applied = true;
-    have_tilt_ = true;
-    last_tilt_t_ = e.t_ns;
-    ++diag_.tilt_updates;
-    check_health(count_ - 1);
+    run_.have_tilt = true;
+    run_.last_tilt_t = e.t_ns;
+    ++run_.diag.tilt_updates;
+    check_health(run_.count - 1);
   }
 }
 
 template <int N>
 void EskfFilterT<N>::predict(const ImuSample& imu) {
   if (!detail::is_finite(imu)) {
-    ++diag_.numerical_repairs;  // a non-finite input is dropped, never integrated
+    ++run_.diag.numerical_repairs;  // a non-finite input is dropped, never integrated
     return;
   }
-  if (!imu_guards_.accept(imu, diag_)) return;
+  if (!run_.imu_guards.accept(imu, run_.diag)) return;
   if (imu.imu == ImuId::I1) {
-    have_a1_ = true;
-    a1_t_ = imu.t_ns;
-    a1_ = imu.accel_m_s2;
+    run_.have_a1 = true;
+    run_.a1_t = imu.t_ns;
+    run_.a1 = imu.accel_m_s2;
     try_tilt_at_newest();
     return;
   }
-  have_a2_ = true;
-  a2_t_ = imu.t_ns;
-  a2_ = imu.accel_m_s2;
+  run_.have_a2 = true;
+  run_.a2_t = imu.t_ns;
+  run_.a2 = imu.accel_m_s2;
   // Older than the filter's time (it started from an OTS frame before any IMU2 sample): skip.
-  if (count_ > 0 && imu.t_ns <= at(count_ - 1).t_ns) return;
+  if (run_.count > 0 && imu.t_ns <= at(run_.count - 1).t_ns) return;
 
-  if (count_ == 0) {
+  if (run_.count == 0) {
     Entry& e = push();
     e = Entry{};
     e.t_ns = imu.t_ns;
@@ -289,7 +289,7 @@ void EskfFilterT<N>::predict(const ImuSample& imu) {
     e.gyro_I2 = imu.gyro_rad_s;
   } else {
     Entry& e = push();  // capacity >= 2: never overwrites the previous newest
-    const Entry& p = at(count_ - 2);
+    const Entry& p = at(run_.count - 2);
     e.t_ns = imu.t_ns;
     e.has_gyro = true;
     e.gyro_I2 = imu.gyro_rad_s;
@@ -297,60 +297,60 @@ void EskfFilterT<N>::predict(const ImuSample& imu) {
     e.tilt_applied = false;
     if (p.x.initialised) {
       propagate(p.x, e.gyro_I2, e.dt_s, e.x);
-      ++diag_.predictions;
+      ++run_.diag.predictions;
     } else {
       e.x = p.x;
     }
   }
-  check_health(count_ - 1);
+  check_health(run_.count - 1);
   try_tilt_at_newest();
 
   // OTS frames that were waiting for the IMU to reach their exposure time.
-  while (pending_count_ > 0 && pending_[static_cast<std::size_t>(pending_head_)].t_ns <= imu.t_ns) {
-    const OtsSample ots = pending_[static_cast<std::size_t>(pending_head_)];
-    pending_head_ = (pending_head_ + 1) % pending_capacity_;
-    --pending_count_;
+  while (run_.pending_count > 0 && run_.pending[static_cast<std::size_t>(run_.pending_head)].t_ns <= imu.t_ns) {
+    const OtsSample ots = run_.pending[static_cast<std::size_t>(run_.pending_head)];
+    run_.pending_head = (run_.pending_head + 1) % setup_.pending_capacity;
+    --run_.pending_count;
     apply_ots(ots);
   }
 }
 
 template <int N>
 void EskfFilterT<N>::update(const OtsSample& ots) {
-  if (!ots_guard_.accept(ots.t_ns, diag_)) return;
-  diag_.last_update_accepted = false;
+  if (!run_.ots_guard.accept(ots.t_ns, run_.diag)) return;
+  run_.diag.last_update_accepted = false;
   if (!ots.visible) {
-    ++diag_.ots_occluded;  // opt = 1: no OTS correction
-    occluded_ = true;
+    ++run_.diag.ots_occluded;  // opt = 1: no OTS correction
+    run_.occluded = true;
     return;
   }
   if (!detail::is_usable(ots)) {
-    ++diag_.numerical_repairs;
+    ++run_.diag.numerical_repairs;
     return;
   }
-  occluded_ = false;
-  tilt_count_ = 0;  // a new occlusion draws a new systematic tilt error
-  have_position_ = true;
-  p_OM_O_ = ots.p_OM_O;
-  if (count_ == 0) {
+  run_.occluded = false;
+  run_.tilt_count = 0;  // a new occlusion draws a new systematic tilt error
+  run_.have_position = true;
+  run_.p_OM_O = ots.p_OM_O;
+  if (run_.count == 0) {
     // No IMU yet: start the history at the frame's exposure time.
     Entry& e = push();
     e = Entry{};
     e.t_ns = ots.t_ns;
     initialise(e.x, ots.q_OM);
-    diag_.last_update_accepted = true;
-    ++diag_.ots_accepted;
+    run_.diag.last_update_accepted = true;
+    ++run_.diag.ots_accepted;
     return;
   }
-  if (ots.t_ns > at(count_ - 1).t_ns) {
-    if (pending_count_ == pending_capacity_) {
+  if (ots.t_ns > at(run_.count - 1).t_ns) {
+    if (run_.pending_count == setup_.pending_capacity) {
       // The IMU stream lags too much: use the oldest waiting frame now, extrapolated.
-      const OtsSample oldest = pending_[static_cast<std::size_t>(pending_head_)];
-      pending_head_ = (pending_head_ + 1) % pending_capacity_;
-      --pending_count_;
+      const OtsSample oldest = run_.pending[static_cast<std::size_t>(run_.pending_head)];
+      run_.pending_head = (run_.pending_head + 1) % setup_.pending_capacity;
+      --run_.pending_count;
       apply_ots(oldest);
     }
-    pending_[static_cast<std::size_t>((pending_head_ + pending_count_) % pending_capacity_)] = ots;
-    ++pending_count_;
+    run_.pending[static_cast<std::size_t>((run_.pending_head + run_.pending_count) % setup_.pending_capacity)] = ots;
+    ++run_.pending_count;
     return;
   }
   apply_ots(ots);
@@ -364,24 +364,24 @@ void EskfFilterT<N>::update(const OtsSample& ots) {
 // Then the later IMU2 samples are re-propagated.
 template <int N>
 void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
-  int j = count_ - 1;
+  int j = run_.count - 1;
   while (j >= 0 && at(j).t_ns > ots.t_ns) --j;
   if (j < 0) {
-    ++diag_.rejected_out_of_order;  // older than the whole history: cannot be placed in time
+    ++run_.diag.rejected_out_of_order;  // older than the whole history: cannot be placed in time
     return;
   }
   Entry& e = at(j);
   const double tau = ns_to_s(ots.t_ns - e.t_ns);
-  const Vec3 gyro = (j + 1 < count_) ? at(j + 1).gyro_I2 : e.gyro_I2;
+  const Vec3 gyro = (j + 1 < run_.count) ? at(j + 1).gyro_I2 : e.gyro_I2;
   const Quat q_z = ots.q_OM.normalized();
 
   if (!e.x.initialised) {
-    const Vec3 omega = models::corrected_rate_I2(gyro, calib_.gyro_bias_I2, Vec3::Zero());
-    const Quat back = so3::exp_quat(R_MI2_ * omega * tau).conjugate();
+    const Vec3 omega = models::corrected_rate_I2(gyro, setup_.calib.gyro_bias_I2, Vec3::Zero());
+    const Quat back = so3::exp_quat(setup_.R_MI2 * omega * tau).conjugate();
     initialise(e.x, q_z * back);
-    diag_.last_update_accepted = true;
-    ++diag_.ots_accepted;
-    consecutive_gated_ = 0;
+    run_.diag.last_update_accepted = true;
+    ++run_.diag.ots_accepted;
+    run_.consecutive_gated = 0;
     repropagate_from(j);
     return;
   }
@@ -400,44 +400,44 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   // Adaptive option (covariance matching, Mehra / Sage-Husa with forgetting): the OTS noise is the
   // running mean of r r^T - H P H^T over the last ~adaptive_window accepted frames, isotropic,
   // never below adaptive_floor times the configured R; the configured R until it has warmed up.
-  Mat3 R = R_ots_;
+  Mat3 R = setup_.R_ots;
   Mat3 HPH = Mat3::Zero();
-  const bool adaptive = config_.eskf.adaptive_ots_noise;
+  const bool adaptive = setup_.config.eskf.adaptive_ots_noise;
   // The OTS noise in motion (noise.hpp: R(omega) = R + (k |omega|)^2 I), and the gyro noise over tau.
-  const double k_omega = config_.noise.ots_orientation_sigma_per_rad_s * omega.norm();
-  const double extra = (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * std::abs(tau) +
-                       k_omega * k_omega * config_.noise.tuning.ots_orientation_scale;
+  const double k_omega = setup_.config.noise.ots_orientation_sigma_per_rad_s * omega.norm();
+  const double extra = (setup_.gyro_psd + setup_.gyro_rate_psd * omega.squaredNorm()) * std::abs(tau) +
+                       k_omega * k_omega * setup_.config.noise.tuning.ots_orientation_scale;
   if (adaptive) {
     // The running estimate is of the base R: the innovation's other terms are taken out of it.
     HPH = H * e.x.P * H.transpose();
     HPH.diagonal().array() += extra;
-    if (adaptive_count_ >= config_.eskf.adaptive_window) {
-      const double floor = config_.eskf.adaptive_floor * R_ots_.trace() / 3.0;
-      R = Mat3::Identity() * std::max(adaptive_R_.trace() / 3.0, floor);
+    if (run_.adaptive_count >= setup_.config.eskf.adaptive_window) {
+      const double floor = setup_.config.eskf.adaptive_floor * setup_.R_ots.trace() / 3.0;
+      R = Mat3::Identity() * std::max(run_.adaptive_R.trace() / 3.0, floor);
     }
   }
   R.diagonal().array() += extra;
 
   double nis = 0.0;
-  const UpdateResult res = kalman_update(e.x, H, HShape::kIdentityTheta, r, R, gate_, nis, robust_nis_);
-  diag_.last_nis = nis;
-  diag_.last_nis_dof = 3;
+  const UpdateResult res = kalman_update(e.x, H, HShape::kIdentityTheta, r, R, setup_.gate, nis, setup_.robust_nis);
+  run_.diag.last_nis = nis;
+  run_.diag.last_nis_dof = 3;
   if (res == UpdateResult::kAccepted) {
     // Frames the robust update de-weighted (NIS beyond its point) would pull the estimate up by
     // their outliers: only the others feed it.
-    if (adaptive && !(robust_nis_ > 0.0 && nis > robust_nis_)) {
-      const double a = 1.0 / std::min(adaptive_count_ + 1, config_.eskf.adaptive_window);
-      adaptive_R_ = (1.0 - a) * adaptive_R_ + a * (r * r.transpose() - HPH);
-      ++adaptive_count_;
+    if (adaptive && !(setup_.robust_nis > 0.0 && nis > setup_.robust_nis)) {
+      const double a = 1.0 / std::min(run_.adaptive_count + 1, setup_.config.eskf.adaptive_window);
+      run_.adaptive_R = (1.0 - a) * run_.adaptive_R + a * (r * r.transpose() - HPH);
+      ++run_.adaptive_count;
     }
-    diag_.last_update_accepted = true;
-    ++diag_.ots_accepted;
-    consecutive_gated_ = 0;
+    run_.diag.last_update_accepted = true;
+    ++run_.diag.ots_accepted;
+    run_.consecutive_gated = 0;
     repropagate_from(j);
     return;
   }
-  if (res == UpdateResult::kGated) ++diag_.ots_gated;
-  if (++consecutive_gated_ >= config_.eskf.max_consecutive_gated) {
+  if (res == UpdateResult::kGated) ++run_.diag.ots_gated;
+  if (++run_.consecutive_gated >= setup_.config.eskf.max_consecutive_gated) {
     // The OTS has disagreed for too long: the filter, not the tracker, is wrong. Restart the
     // orientation from the OTS and re-open the bias.
     const Vec3 b = e.x.b, sc = e.x.s, m = e.x.m;  // the calibration states are kept too
@@ -445,8 +445,8 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
     e.x.b = b;
     e.x.s = sc;
     e.x.m = m;
-    ++diag_.numerical_repairs;
-    consecutive_gated_ = 0;
+    ++run_.diag.numerical_repairs;
+    run_.consecutive_gated = 0;
     repropagate_from(j);
   }
 }
@@ -454,9 +454,9 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
 template <int N>
 void EskfFilterT<N>::repropagate_from(int j) {
   check_health(j);
-  for (int i = j + 1; i < count_; ++i) {
+  for (int i = j + 1; i < run_.count; ++i) {
     Entry& e = at(i);
-    if (!e.x.initialised) ++diag_.predictions;  // integrated for the first time
+    if (!e.x.initialised) ++run_.diag.predictions;  // integrated for the first time
     propagate(at(i - 1).x, e.gyro_I2, e.dt_s, e.x);
     if (e.tilt_applied) apply_tilt(e);
     check_health(i);
@@ -476,44 +476,44 @@ void EskfFilterT<N>::check_health(int i) {
     return;
   // Non-finite or indefinite: nothing downstream can use this state. Forget the history so the
   // next visible OTS frame starts over.
-  diag_.healthy = false;
-  ++diag_.numerical_repairs;
-  for (int k = 0; k < count_; ++k) at(k).x.initialised = false;
+  run_.diag.healthy = false;
+  ++run_.diag.numerical_repairs;
+  for (int k = 0; k < run_.count; ++k) at(k).x.initialised = false;
 }
 
 template <int N>
 FilterEstimate EskfFilterT<N>::estimate() const {
   FilterEstimate est;
-  if (count_ == 0) return est;
-  const Entry& e = at(count_ - 1);
+  if (run_.count == 0) return est;
+  const Entry& e = at(run_.count - 1);
   est.t_ns = e.t_ns;
-  est.p_OM_O = p_OM_O_;
+  est.p_OM_O = run_.p_OM_O;
   if (!e.x.initialised) return est;
   est.initialised = true;
   est.q_OM = e.x.q_OM;
   est.cov_theta_O = e.x.P.template topLeftCorner<3, 3>();
   est.gyro_bias_I2 = e.x.b;
   est.cov_gyro_bias = e.x.P.template block<3, 3>(3, 3);
-  est.p_OT_O = detail::tip_position(est.q_OM, p_OM_O_, calib_.p_MT_M);
+  est.p_OT_O = detail::tip_position(est.q_OM, run_.p_OM_O, setup_.calib.p_MT_M);
   return est;
 }
 
 template <int N>
 typename EskfFilterT<N>::MatN EskfFilterT<N>::covariance() const {
-  if (count_ == 0 || !at(count_ - 1).x.initialised) return MatN::Zero();
-  return at(count_ - 1).x.P;
+  if (run_.count == 0 || !at(run_.count - 1).x.initialised) return MatN::Zero();
+  return at(run_.count - 1).x.P;
 }
 
 template <int N>
 Vec3 EskfFilterT<N>::gyro_misalignment() const {
-  if (count_ == 0) return Vec3::Zero();
-  return at(count_ - 1).x.m;
+  if (run_.count == 0) return Vec3::Zero();
+  return at(run_.count - 1).x.m;
 }
 
 template <int N>
 Vec3 EskfFilterT<N>::gyro_scale() const {
-  if (count_ == 0) return Vec3::Zero();
-  return at(count_ - 1).x.s;
+  if (run_.count == 0) return Vec3::Zero();
+  return at(run_.count - 1).x.s;
 }
 
 template class EskfFilterT<6>;

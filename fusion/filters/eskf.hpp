@@ -43,7 +43,7 @@ class EskfFilterT final : public Filter {
   void predict(const ImuSample& imu) override;
   void update(const OtsSample& ots) override;
   FilterEstimate estimate() const override;
-  const FilterDiagnostics& diagnostics() const override { return diag_; }
+  const FilterDiagnostics& diagnostics() const override { return run_.diag; }
 
   // Full error-state covariance (dtheta_O, db [, ds]) at the filter's time; zero before
   // initialisation.
@@ -52,7 +52,7 @@ class EskfFilterT final : public Filter {
   // The estimated IMU2 mounting error m (the filter turns rates by R_MI2 Exp(m)) [rad]; zero
   // unless N == 12.
   Vec3 gyro_misalignment() const;
-  double gate_threshold() const { return gate_; }
+  double gate_threshold() const { return setup_.gate; }
   // Back to the just-constructed state (keeps the buffers: no allocation).
   void reset();
 
@@ -82,19 +82,19 @@ class EskfFilterT final : public Filter {
   // kalman_update forms P H^T and H P H^T from the non-trivial blocks only (half the products).
   enum class HShape { kIdentityTheta, kThetaOnly };
 
-  // The i-th oldest entry, 0 <= i < count_ <= capacity_: head_ + i < 2 capacity_, so one
+  // The i-th oldest entry, 0 <= i < run_.count <= setup_.capacity: run_.head + i < 2 setup_.capacity, so one
   // conditional subtraction wraps it (an integer division per access cost ~5% of a predict step).
   int slot(int i) const {
-    const int k = head_ + i;
-    return k < capacity_ ? k : k - capacity_;
+    const int k = run_.head + i;
+    return k < setup_.capacity ? k : k - setup_.capacity;
   }
-  Entry& at(int i) { return ring_[static_cast<std::size_t>(slot(i))]; }
-  const Entry& at(int i) const { return ring_[static_cast<std::size_t>(slot(i))]; }
+  Entry& at(int i) { return run_.ring[static_cast<std::size_t>(slot(i))]; }
+  const Entry& at(int i) const { return run_.ring[static_cast<std::size_t>(slot(i))]; }
   Entry& push();
   void propagate(const State& from, const Vec3& gyro_I2, double dt_s, State& to) const;
   Mat3 mounting(const State& x) const {
-    if constexpr (N == 12) return R_MI2_ * so3::exp(x.m);
-    return R_MI2_;
+    if constexpr (N == 12) return setup_.R_MI2 * so3::exp(x.m);
+    return setup_.R_MI2;
   }
   UpdateResult kalman_update(State& x, const Eigen::Matrix<double, 3, N>& H, HShape shape, const Vec3& r, const Mat3& R,
                              double gate, double& nis, double robust_nis = 0.0);
@@ -105,36 +105,44 @@ class EskfFilterT final : public Filter {
   void repropagate_from(int j);
   void check_health(int i);
 
-  // Configuration (immutable).
-  FilterConfig config_;
-  FusionCalibration calib_;
-  Mat3 R_MI2_, R_OI1_;
-  Mat3 R_ots_;
-  double gyro_psd_, gyro_rate_psd_, bias_psd_, scale_psd_, accel_psd_;
-  double gate_, tilt_gate_;
-  double robust_nis_ = 0.0;  // EskfOptions::robust_probability as a chi2(3) point; 0: off
-  int capacity_, pending_capacity_;
+  // What the filter is, fixed at construction: its configuration and what derives from it.
+  struct Setup {
+    FilterConfig config;
+    FusionCalibration calib;
+    Mat3 R_MI2, R_OI1;
+    Mat3 R_ots;
+    double gyro_psd, gyro_rate_psd, bias_psd, scale_psd, accel_psd;
+    double gate, tilt_gate;
+    double robust_nis = 0.0;  // EskfOptions::robust_probability as a chi2(3) point; 0: off
+    int capacity, pending_capacity;
+  };
+  static Setup make_setup(const FilterConfig& config, const FusionCalibration& calibration);
 
-  // Run state.
-  std::vector<Entry> ring_;
-  int head_ = 0, count_ = 0;
-  std::vector<OtsSample> pending_;
-  int pending_head_ = 0, pending_count_ = 0;
-  detail::ImuGuards imu_guards_;
-  detail::TimestampGuard ots_guard_;
-  bool have_a1_ = false, have_a2_ = false;
-  TimeNs a1_t_ = 0, a2_t_ = 0;
-  Vec3 a1_ = Vec3::Zero(), a2_ = Vec3::Zero();
-  bool occluded_ = false;
-  bool have_tilt_ = false;
-  TimeNs last_tilt_t_ = 0;
-  int tilt_count_ = 0;    // tilt updates applied since the marker was last seen
-  int consecutive_gated_ = 0;
-  Mat3 adaptive_R_ = Mat3::Zero();  // EskfOptions::adaptive_ots_noise: running R estimate
-  int adaptive_count_ = 0;
-  bool have_position_ = false;
-  Vec3 p_OM_O_ = Vec3::Zero();
-  FilterDiagnostics diag_;
+  // What a run changes. reset() makes a fresh one that keeps the buffers.
+  struct Run {
+    std::vector<Entry> ring;
+    int head = 0, count = 0;
+    std::vector<OtsSample> pending;
+    int pending_head = 0, pending_count = 0;
+    detail::ImuGuards imu_guards;
+    detail::TimestampGuard ots_guard;
+    bool have_a1 = false, have_a2 = false;
+    TimeNs a1_t = 0, a2_t = 0;
+    Vec3 a1 = Vec3::Zero(), a2 = Vec3::Zero();
+    bool occluded = false;
+    bool have_tilt = false;
+    TimeNs last_tilt_t = 0;
+    int tilt_count = 0;    // tilt updates applied since the marker was last seen
+    int consecutive_gated = 0;
+    Mat3 adaptive_R = Mat3::Zero();  // EskfOptions::adaptive_ots_noise: running R estimate
+    int adaptive_count = 0;
+    bool have_position = false;
+    Vec3 p_OM_O = Vec3::Zero();
+    FilterDiagnostics diag;
+  };
+
+  const Setup setup_;
+  Run run_;
 };
 
 using EskfFilter = EskfFilterT<6>;

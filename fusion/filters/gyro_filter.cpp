@@ -4,113 +4,111 @@
 
 namespace otsimu {
 
+GyroFilter::Setup GyroFilter::make_setup(const FilterConfig& config, const FusionCalibration& calibration) {
+  config.validate();
+  Setup s;
+  s.config = config;
+  s.calib = calibration;
+  s.R_MI2 = calibration.q_MI2.normalized().toRotationMatrix();
+  s.R_ots = ots_orientation_covariance(config.noise);
+  const ContinuousNoise c = continuous_noise(config.noise);
+  s.gyro_psd = c.gyro_white_psd;
+  s.gyro_rate_psd = c.gyro_rate_psd;
+  s.bias_psd = c.gyro_bias_psd;
+  return s;
+}
+
 GyroFilter::GyroFilter(const FilterConfig& config, const FusionCalibration& calibration)
-    : config_(config), calib_(calibration) {
-  config_.validate();
-  R_MI2_ = calib_.q_MI2.normalized().toRotationMatrix();
-  R_ots_ = ots_orientation_covariance(config_.noise);
-  const ContinuousNoise c = continuous_noise(config_.noise);
-  gyro_psd_ = c.gyro_white_psd;
-  gyro_rate_psd_ = c.gyro_rate_psd;
-  bias_psd_ = c.gyro_bias_psd;
+    : setup_(make_setup(config, calibration)) {
   reset();
 }
 
 void GyroFilter::reset() {
-  imu_guards_.reset();
-  ots_guard_.reset();
-  have_time_ = initialised_ = have_rate_ = false;
-  last_rate_I2_.setZero();
-  t_ns_ = 0;
-  q_OM_.setIdentity();
-  P_.setZero();
-  const double sb = config_.initial_gyro_bias_sigma_rad_s;
-  P_.bottomRightCorner<3, 3>() = Mat3::Identity() * (sb * sb);
-  have_position_ = false;
-  p_OM_O_.setZero();
-  diag_ = FilterDiagnostics{};
+  run_ = Run{};
+  const double sb = setup_.config.initial_gyro_bias_sigma_rad_s;
+  run_.P.bottomRightCorner<3, 3>() = Mat3::Identity() * (sb * sb);
 }
 
 void GyroFilter::predict(const ImuSample& imu) {
   if (!detail::is_finite(imu)) {
-    ++diag_.numerical_repairs;
+    ++run_.diag.numerical_repairs;
     return;
   }
-  if (!imu_guards_.accept(imu, diag_)) return;
+  if (!run_.imu_guards.accept(imu, run_.diag)) return;
   if (imu.imu == ImuId::I1) return;
-  last_rate_I2_ = imu.gyro_rad_s;
-  have_rate_ = true;
-  if (!have_time_) {
-    have_time_ = true;
-    t_ns_ = imu.t_ns;
+  run_.last_rate_I2 = imu.gyro_rad_s;
+  run_.have_rate = true;
+  if (!run_.have_time) {
+    run_.have_time = true;
+    run_.t_ns = imu.t_ns;
     return;
   }
-  if (imu.t_ns <= t_ns_) return;
-  const double dt = ns_to_s(imu.t_ns - t_ns_);
-  t_ns_ = imu.t_ns;
-  if (!initialised_) return;
+  if (imu.t_ns <= run_.t_ns) return;
+  const double dt = ns_to_s(imu.t_ns - run_.t_ns);
+  run_.t_ns = imu.t_ns;
+  if (!run_.initialised) return;
   // The SO(3) form of Eq. (5) with the start-up bias: R_OM' = R_OM Exp(R_MI2 (omega_I2 - b0) dt).
-  const Vec3 omega = imu.gyro_rad_s - calib_.gyro_bias_I2;
-  const models::RotationStep step = models::rotate_by_body_rate(q_OM_, R_MI2_, omega, dt);
-  q_OM_ = step.q_OM;
+  const Vec3 omega = imu.gyro_rad_s - setup_.calib.gyro_bias_I2;
+  const models::RotationStep step = models::rotate_by_body_rate(run_.q_OM, setup_.R_MI2, omega, dt);
+  run_.q_OM = step.q_OM;
   // The bias is not estimated, but its error drives the orientation error: same F as the eskf.
   // B = A J_omega_bias(s = 0) = -A (models::J_omega_bias), without the product by -I.
   const Mat3 B = -step.A;
-  detail::propagate_error_covariance<6>(P_, B, (gyro_psd_ + gyro_rate_psd_ * omega.squaredNorm()) * dt, bias_psd_ * dt, 0.0, P_);
-  ++diag_.predictions;
-  if (!q_OM_.coeffs().allFinite() || !P_.allFinite()) {
-    diag_.healthy = false;
-    ++diag_.numerical_repairs;
-    initialised_ = false;
+  detail::propagate_error_covariance<6>(run_.P, B, (setup_.gyro_psd + setup_.gyro_rate_psd * omega.squaredNorm()) * dt, setup_.bias_psd * dt, 0.0, run_.P);
+  ++run_.diag.predictions;
+  if (!run_.q_OM.coeffs().allFinite() || !run_.P.allFinite()) {
+    run_.diag.healthy = false;
+    ++run_.diag.numerical_repairs;
+    run_.initialised = false;
   }
 }
 
 void GyroFilter::update(const OtsSample& ots) {
-  if (!ots_guard_.accept(ots.t_ns, diag_)) return;
-  diag_.last_update_accepted = false;
+  if (!run_.ots_guard.accept(ots.t_ns, run_.diag)) return;
+  run_.diag.last_update_accepted = false;
   if (!ots.visible) {
-    ++diag_.ots_occluded;
+    ++run_.diag.ots_occluded;
     return;
   }
   if (!detail::is_usable(ots)) {
-    ++diag_.numerical_repairs;
+    ++run_.diag.numerical_repairs;
     return;
   }
-  if (!have_time_) {
-    have_time_ = true;
-    t_ns_ = ots.t_ns;
+  if (!run_.have_time) {
+    run_.have_time = true;
+    run_.t_ns = ots.t_ns;
   }
-  have_position_ = true;
-  p_OM_O_ = ots.p_OM_O;
+  run_.have_position = true;
+  run_.p_OM_O = ots.p_OM_O;
   // The OTS frame replaces the orientation; the bias (and its uncertainty) stay. The estimate is
   // then the frame's own: its time becomes the filter's when it is newer than the last IMU2
   // sample (the next sample integrates only from it), and a frame older than that sample is
   // carried forward to it with the newest rate (this filter keeps no history to re-propagate).
-  q_OM_ = ots.q_OM.normalized();
-  if (ots.t_ns >= t_ns_) {
-    t_ns_ = ots.t_ns;
-  } else if (have_rate_) {
-    q_OM_ = models::rotate_by_body_rate(q_OM_, R_MI2_, last_rate_I2_ - calib_.gyro_bias_I2, ns_to_s(t_ns_ - ots.t_ns)).q_OM;
+  run_.q_OM = ots.q_OM.normalized();
+  if (ots.t_ns >= run_.t_ns) {
+    run_.t_ns = ots.t_ns;
+  } else if (run_.have_rate) {
+    run_.q_OM = models::rotate_by_body_rate(run_.q_OM, setup_.R_MI2, run_.last_rate_I2 - setup_.calib.gyro_bias_I2, ns_to_s(run_.t_ns - ots.t_ns)).q_OM;
   }
-  P_.topLeftCorner<3, 3>() = R_ots_;
-  P_.topRightCorner<3, 3>().setZero();
-  P_.bottomLeftCorner<3, 3>().setZero();
-  initialised_ = true;
-  diag_.last_update_accepted = true;
-  ++diag_.ots_accepted;
+  run_.P.topLeftCorner<3, 3>() = setup_.R_ots;
+  run_.P.topRightCorner<3, 3>().setZero();
+  run_.P.bottomLeftCorner<3, 3>().setZero();
+  run_.initialised = true;
+  run_.diag.last_update_accepted = true;
+  ++run_.diag.ots_accepted;
 }
 
 FilterEstimate GyroFilter::estimate() const {
   FilterEstimate est;
-  est.t_ns = t_ns_;
-  est.p_OM_O = p_OM_O_;
-  est.gyro_bias_I2 = calib_.gyro_bias_I2;
-  est.cov_gyro_bias = P_.bottomRightCorner<3, 3>();
-  if (!initialised_) return est;
+  est.t_ns = run_.t_ns;
+  est.p_OM_O = run_.p_OM_O;
+  est.gyro_bias_I2 = setup_.calib.gyro_bias_I2;
+  est.cov_gyro_bias = run_.P.bottomRightCorner<3, 3>();
+  if (!run_.initialised) return est;
   est.initialised = true;
-  est.q_OM = q_OM_;
-  est.cov_theta_O = P_.topLeftCorner<3, 3>();
-  est.p_OT_O = detail::tip_position(q_OM_, p_OM_O_, calib_.p_MT_M);
+  est.q_OM = run_.q_OM;
+  est.cov_theta_O = run_.P.topLeftCorner<3, 3>();
+  est.p_OT_O = detail::tip_position(run_.q_OM, run_.p_OM_O, setup_.calib.p_MT_M);
   return est;
 }
 

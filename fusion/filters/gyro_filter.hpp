@@ -26,29 +26,39 @@ class GyroFilter final : public Filter {
   void predict(const ImuSample& imu) override;
   void update(const OtsSample& ots) override;
   FilterEstimate estimate() const override;
-  const FilterDiagnostics& diagnostics() const override { return diag_; }
+  const FilterDiagnostics& diagnostics() const override { return run_.diag; }
 
   // Covariance of (dtheta_O, db) [rad^2, (rad/s)^2].
-  const Mat6& covariance() const { return P_; }
+  const Mat6& covariance() const { return run_.P; }
   void reset();
 
  private:
-  FilterConfig config_;
-  FusionCalibration calib_;
-  Mat3 R_MI2_, R_ots_;
-  double gyro_psd_, gyro_rate_psd_, bias_psd_;
+  // What the filter is, fixed at construction: its configuration and what derives from it.
+  struct Setup {
+    FilterConfig config;
+    FusionCalibration calib;
+    Mat3 R_MI2, R_ots;
+    double gyro_psd, gyro_rate_psd, bias_psd;
+  };
+  static Setup make_setup(const FilterConfig& config, const FusionCalibration& calibration);
 
-  detail::ImuGuards imu_guards_;
-  detail::TimestampGuard ots_guard_;
-  bool have_time_ = false, initialised_ = false;
-  TimeNs t_ns_ = 0;
-  Quat q_OM_ = Quat::Identity();
-  bool have_rate_ = false;
-  Vec3 last_rate_I2_ = Vec3::Zero();  // the newest IMU2 rate (a late frame is carried forward with it)
-  Mat6 P_ = Mat6::Zero();
-  bool have_position_ = false;
-  Vec3 p_OM_O_ = Vec3::Zero();
-  FilterDiagnostics diag_;
+  // What a run changes; reset() starts a fresh one.
+  struct Run {
+    detail::ImuGuards imu_guards;
+    detail::TimestampGuard ots_guard;
+    bool have_time = false, initialised = false;
+    TimeNs t_ns = 0;
+    Quat q_OM = Quat::Identity();
+    bool have_rate = false;
+    Vec3 last_rate_I2 = Vec3::Zero();  // the newest IMU2 rate (a late frame is carried forward with it)
+    Mat6 P = Mat6::Zero();
+    bool have_position = false;
+    Vec3 p_OM_O = Vec3::Zero();
+    FilterDiagnostics diag;
+  };
+
+  const Setup setup_;
+  Run run_;
 };
 
 }  // namespace otsimu

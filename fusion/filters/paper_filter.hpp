@@ -3,9 +3,9 @@
 // paper is vague (each one is also stated beside the code that implements it):
 //
 //  1. State: the ZYX Euler angles theta = (roll, pitch, yaw) of R_OM; covariance P (3x3, Euler).
-//  2. Prediction, Eq. (5): theta_t = theta_{t-1} + dt C_ref(theta) R_OM(theta) R_MI2 (omega_I2 - omega_bias)
+//  2. Prediction, Eq. (5): theta_t = run_.theta{t-1} + dt C_ref(theta) R_OM(theta) R_MI2 (omega_I2 - omega_bias)
 //     at each IMU2 sample (the reading is the mean rate over the interval ending at its stamp),
-//     with C_ref R_OM evaluated at the interval's midpoint theta_{t-1/2} = theta_{t-1} + dt/2 (...)
+//     with C_ref R_OM evaluated at the interval's midpoint run_.theta{t-1/2} = run_.theta{t-1} + dt/2 (...)
 //     (explicit midpoint rule). The paper does not say where C_ref is evaluated; at the interval's
 //     start (forward Euler) the update misses the curvature of the Euler-angle path by ~dt^2/2
 //     per step, a drift ~ omega^2 dt that does not average out over a sine (it is quadratic in the
@@ -72,13 +72,13 @@ class PaperFilter final : public Filter {
   void predict(const ImuSample& imu) override;
   void update(const OtsSample& ots) override;
   FilterEstimate estimate() const override;
-  const FilterDiagnostics& diagnostics() const override { return diag_; }
+  const FilterDiagnostics& diagnostics() const override { return run_.diag; }
 
-  const Vec3& euler_zyx() const { return theta_; }     // (roll, pitch, yaw) [rad]
-  const Mat3& covariance_euler() const { return P_; }  // [rad^2]
+  const Vec3& euler_zyx() const { return run_.theta; }     // (roll, pitch, yaw) [rad]
+  const Mat3& covariance_euler() const { return run_.P; }  // [rad^2]
   // Visible time behind the current bias estimate [s], and whether it came from data yet.
   double accumulated_s() const;
-  bool bias_from_data() const { return bias_from_data_; }
+  bool bias_from_data() const { return run_.bias_from_data; }
   void reset();
 
  private:
@@ -90,43 +90,53 @@ class PaperFilter final : public Filter {
   bool near_singularity(const Vec3& theta) const;
   void check_health();
 
-  FilterConfig config_;
-  FusionCalibration calib_;
-  Mat3 R_MI2_;
-  Mat3 R_ots_;
-  double ots_var_;  // mean per-axis OTS variance: the least squares' noise level [rad^2]
-  double gyro_psd_, bias_psd_;
-  double pitch_limit_rad_;
+  // What the filter is, fixed at construction: its configuration and what derives from it.
+  struct Setup {
+    FilterConfig config;
+    FusionCalibration calib;
+    Mat3 R_MI2;
+    Mat3 R_ots;
+    double ots_var;  // mean per-axis OTS variance: the least squares' noise level [rad^2]
+    double gyro_psd, bias_psd;
+    double pitch_limit_rad;
+  };
+  static Setup make_setup(const FilterConfig& config, const FusionCalibration& calibration);
 
-  // Run state: Kalman filter.
-  detail::ImuGuards imu_guards_;
-  detail::TimestampGuard ots_guard_;
-  bool have_time_ = false, initialised_ = false, in_singular_ = false;
-  TimeNs t_ns_ = 0;
-  Vec3 theta_ = Vec3::Zero();
-  Mat3 P_ = Mat3::Zero();
-  Vec3 bias_ = Vec3::Zero();
-  Mat3 bias_cov_ = Mat3::Zero();
-  bool bias_from_data_ = false;
-  bool have_position_ = false;
-  Vec3 p_OM_O_ = Vec3::Zero();
-  FilterDiagnostics diag_;
+  // What a run changes; reset() starts a fresh one.
+  struct Run {
+    // Run state: Kalman filter.
+    detail::ImuGuards imu_guards;
+    detail::TimestampGuard ots_guard;
+    bool have_time = false, initialised = false, in_singular = false;
+    TimeNs t_ns = 0;
+    Vec3 theta = Vec3::Zero();
+    Mat3 P = Mat3::Zero();
+    Vec3 bias = Vec3::Zero();
+    Mat3 bias_cov = Mat3::Zero();
+    bool bias_from_data = false;
+    bool have_position = false;
+    Vec3 p_OM_O = Vec3::Zero();
+    FilterDiagnostics diag;
 
-  // Run state: the bias least squares (unknowns c, db; unit weights).
-  bool window_open_ = false;
-  TimeNs window_t0_ = 0;
-  Vec3 b_base_ = Vec3::Zero();
-  models::BiasSensitivity sens_;
-  Mat6 A_ = Mat6::Zero();
-  Vec6 y_ = Vec6::Zero();
-  Mat6 D_ = Mat6::Zero();                                   // sum_kl M_k^T M_l min(s_k, s_l) [s]
-  Eigen::Matrix<double, 3, 6> U_ = Eigen::Matrix<double, 3, 6>::Zero();  // sum_l s_l M_l
-  int window_frames_ = 0;
-  bool have_prior_ = false;
-  Mat3 prior_info_ = Mat3::Zero();  // information about the bias, in units of 1 / ots_var_
-  Vec3 prior_mean_ = Vec3::Zero();
-  TimeNs prior_t_ = 0;
-  double carried_s_ = 0.0;
+    // Run state: the bias least squares (unknowns c, db; unit weights).
+    bool window_open = false;
+    TimeNs window_t0 = 0;
+    Vec3 b_base = Vec3::Zero();
+    models::BiasSensitivity sens;
+    Mat6 A = Mat6::Zero();
+    Vec6 y = Vec6::Zero();
+    Mat6 D = Mat6::Zero();                                   // sum_kl M_k^T M_l min(s_k, s_l) [s]
+    Eigen::Matrix<double, 3, 6> U = Eigen::Matrix<double, 3, 6>::Zero();  // sum_l s_l M_l
+    int window_frames = 0;
+    bool have_prior = false;
+    Mat3 prior_info = Mat3::Zero();  // information about the bias, in units of 1 / ots_var
+    Vec3 prior_mean = Vec3::Zero();
+    TimeNs prior_t = 0;
+    double carried_s = 0.0;
+  };
+
+  const Setup setup_;
+  Run run_;
 };
 
 }  // namespace otsimu
