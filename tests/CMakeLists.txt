@@ -50,7 +50,12 @@ endfunction()
 
 otsimu_test_folder(test_fusion fusion unit otsimu::fusion)
 otsimu_test_folder(test_calibration fusion/calibration unit otsimu::fusion)
-otsimu_test_folder(test_filters fusion/filters unit otsimu::fusion)
+# The counting global operator new of tests/support/counting_allocator.hpp, for the tests that
+# prove a step allocates nothing (an object library: its replacements must be linked, not looked up).
+add_library(otsimu_test_counting_allocator OBJECT support/counting_allocator.cpp)
+target_include_directories(otsimu_test_counting_allocator PRIVATE ${PROJECT_SOURCE_DIR})
+otsimu_target_defaults(otsimu_test_counting_allocator)
+otsimu_test_folder(test_filters fusion/filters unit otsimu::fusion otsimu_test_counting_allocator)
 otsimu_test_folder(test_characterisation fusion/characterisation unit otsimu::fusion)
 otsimu_test_folder(test_sensors sim/sensors unit otsimu::sensors)
 otsimu_test_folder(test_sim sim sim otsimu::sim)

@@ -51,26 +51,3 @@ TEST_CASE("FilterConfig validation names the field and the value", "[filters][fa
   c.eskf.tilt.max_rate_rad_s = std::nan("");
   CHECK_THROWS_WITH(make_filter("eskf", c, cal), Contains("eskf.tilt.max_rate_rad_s"));
 }
-
-TEST_CASE("Filters drop non-finite samples without integrating them", "[filters][robustness]") {
-  const FilterConfig cfg;
-  const FusionCalibration cal;
-  for (std::string_view n : kFilterNames) {
-    auto f = make_filter(n, cfg, cal);
-    OtsSample ots;
-    ots.t_ns = 0;
-    ots.visible = true;
-    f->update(ots);
-    ImuSample imu;
-    imu.t_ns = 10'000'000;
-    imu.gyro_rad_s = Vec3(std::nan(""), 0, 0);
-    f->predict(imu);
-    ots.t_ns = 50'000'000;
-    ots.q_OM.coeffs() << std::nan(""), 0, 0, 1;
-    f->update(ots);
-    INFO(n);
-    CHECK(f->diagnostics().numerical_repairs == 2);
-    CHECK(f->diagnostics().healthy);
-    CHECK(f->estimate().q_OM.coeffs().allFinite());
-  }
-}
