@@ -15,7 +15,13 @@ endforeach()
 list(APPEND OTSIMU_BENCH_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_args.cpp)
 add_library(otsimu_bench STATIC ${OTSIMU_BENCH_SOURCES})
 add_library(otsimu::bench ALIAS otsimu_bench)
-target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp PNG::PNG Threads::Threads)
+target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp Threads::Threads)
+# The figures (report/plot*.cpp): cairo with its PNG, PDF and SVG output, text in DejaVu Sans
+# found through fontconfig (libcairo2-dev, fonts-dejavu-core). Public: the tests read the PNGs
+# back with cairo.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo>=1.16 cairo-png cairo-pdf cairo-svg cairo-ft fontconfig)
+target_link_libraries(otsimu_bench PUBLIC PkgConfig::CAIRO)
 if(TARGET otsimu::render)
   target_link_libraries(otsimu_bench PUBLIC otsimu::render)
   target_compile_definitions(otsimu_bench PUBLIC OTSIMU_HAVE_RENDER=1)

@@ -89,6 +89,7 @@ void add_allan(CommandSet& cmds) {
   c.option("range", "START:END", "use only the samples in this time range [s from the first]").check(range_problem);
   c.option("rostopic", "TOPIC", "rostopic written into imu.yaml").default_value("/imu0");
   c.option("out", "DIR", "output folder").required().short_name('o');
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.epilog("examples:\n  otsimu allan still/imu.csv --rate 100 --out out/allan\n"
            "  otsimu allan ../shared/data/xsens-multipose/xsens_gyro.txt --text gyro --scale 4778 \\\n"
            "      --range 0:50 --rate 100 --out out/xsens-allan");
@@ -247,7 +248,8 @@ int run_allan(const Args& args) {
     ax.xlabel("tau [s]").ylabel(std::string("Allan deviation [") + (sensor == std::string("gyro") ? "rad/s" : "m/s^2") + "]");
     ax.title(sensor).loglog().grid();
   }
-  fig.save_png(out.file("allan.png"));
+  const plot::FigureFormat figures = plot::parse_figure_format(args.get("figures"));
+  fig.save(out.file("allan" + plot::figure_extension(figures)), figures);
   if (interrupted()) throw Interrupted{};  // the staged files are dropped
   out.commit();
 
@@ -272,7 +274,7 @@ int run_allan(const Args& args) {
     std::cerr << ": K there is a lower bound (0 = not seen), and a filter given K = 0 stops learning the bias; record "
                  "for hours, or take K from the datasheet\n";
   }
-  std::cerr << "wrote allan.json, allan.png, imu.yaml to " << out.out().string() << "\n";
+  std::cerr << "wrote allan.json, allan" << plot::figure_extension(figures) << ", imu.yaml to " << out.out().string() << "\n";
   return kExitOk;
 }
 

@@ -21,7 +21,7 @@ void add_bench(CommandSet& cmds) {
       "Simulates each scenario's ground truth once per variant, draws the sensor noise per Monte Carlo\n"
       "run, runs every filter named in the scenario on the same streams, and reports divergence\n"
       "rates, tip errors, visible-phase RMS and NEES/NIS beside the paper's values.\n"
-      "Writes summary.json, runs.csv and plots/*.png into --out (all or nothing).");
+      "Writes summary.json, runs.csv and plots/*.png (--figures) into --out (all or nothing).");
   c.positional("SCENARIO", "scenario YAML files, or folders of them (e.g. scenarios/paper)").one_or_more();
   c.option("out", "DIR", "output folder").required().short_name('o');
   c.option("runs", "N", "Monte Carlo runs per variant (default: the scenario's `runs`)").integer(1, 1000000);
@@ -30,7 +30,8 @@ void add_bench(CommandSet& cmds) {
       .default_value(std::to_string(std::max(1u, std::thread::hardware_concurrency())));
   c.option("check", "BASELINE", "compare with a baseline summary.json; exit 1 naming every worse figure");
   c.option("tolerance", "F", "relative slack for --check (0.2 = 20 % worse allowed)").number(0, 100).default_value("0.2");
-  c.flag("no-plots", "skip the PNG figures");
+  c.flag("no-plots", "skip the figures");
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.flag("consistency",
          "also plots/consistency_<scenario>_<i>_<filter>.png: the NEES and NIS time series, mean over runs, "
          "with their 95 % chi-square bands (written even with --no-plots)");
@@ -46,6 +47,7 @@ int run_bench(const Args& args) {
   if (args.has("shard")) return run_bench_shard(args);
   const auto files = expand_scenarios(args.get_all("SCENARIO"));
   const bool quiet = args.flag("quiet");
+  const plot::FigureFormat figures = plot::parse_figure_format(args.get("figures"));
   const int threads = static_cast<int>(args.get_int("threads"));
   const int runs_override = args.has("runs") ? static_cast<int>(args.get_int("runs")) : 0;
   // Load and validate every scenario before running any: a bad file costs nothing.
@@ -101,9 +103,9 @@ int run_bench(const Args& args) {
         std::cout << bench::calibration_table(r) << std::flush;
         vj.push_back(bench::calibration_json(r));
         if (!args.flag("no-plots")) {
-          const auto png = out.file("plots/figure4_" + s.name + ".png");
-          bench::plot_calibration(r, png);
-          plots.push_back(png);
+          const auto path = out.file("plots/figure4_" + s.name + plot::figure_extension(figures));
+          bench::plot_calibration(r, path, figures);
+          plots.push_back(path);
         }
       } else {
         bench::MonteCarloOptions mo;
@@ -124,8 +126,8 @@ int run_bench(const Args& args) {
     }
     if (!tracking.empty()) {
       std::cout << bench::tracking_table(tracking) << std::flush;
-      if (!args.flag("no-plots")) bench::plot_tracking(tracking, out.file("plots/.keep").parent_path(), &plots);
-      if (args.flag("consistency")) bench::plot_consistency(tracking, out.file("plots/.keep").parent_path(), &plots);
+      if (!args.flag("no-plots")) bench::plot_tracking(tracking, out.file("plots/.keep").parent_path(), &plots, figures);
+      if (args.flag("consistency")) bench::plot_consistency(tracking, out.file("plots/.keep").parent_path(), &plots, figures);
       for (auto& t : tracking) {
         t.mc.traces.clear();  // runs.csv needs only the metrics
         all_tracking.push_back(std::move(t));

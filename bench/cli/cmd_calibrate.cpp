@@ -134,7 +134,8 @@ int calibrate_scenario(const Args& args) {
   j["estimate"] = est;
   j["run"] = run;
   write_text_file(out.file("calibration.json"), j.dump() + "\n");
-  bench::plot_calibration(r, out.file("figure4.png"));
+  const plot::FigureFormat figures = plot::parse_figure_format(args.get("figures"));
+  bench::plot_calibration(r, out.file("figure4" + plot::figure_extension(figures)), figures);
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
   std::cout << bench::calibration_table(r);
@@ -148,11 +149,12 @@ void add_calibrate(CommandSet& cmds) {
   c.description(
       "With a SCENARIO: simulates its calibration sequence (static poses of the tilt cradle) and writes\n"
       "calibration.json (biases, fitted model, R_MI2 and R_OI1 with their errors against the truth,\n"
-      "Table 2 and Table 3 figures) and figure4.png.\n"
+      "Table 2 and Table 3 figures) and figure4.png (--figures).\n"
       "With --accel FILE (text columns `t x y z`, any consistent units): finds the static intervals,\n"
       "fits Eq. (1) and reports the biases in the file's units (and the gyro bias at rest with --gyro).");
   c.positional("SCENARIO", "scenario YAML file (omit with --accel)").optional();
   c.option("out", "DIR", "output folder").required().short_name('o');
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.option("run", "K", "Monte Carlo run index of the simulated noise").integer(0).default_value("0");
   c.option("accel", "FILE", "accelerometer recording `t x y z`");
   c.option("gyro", "FILE", "gyroscope recording at the same instants");

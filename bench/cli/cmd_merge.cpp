@@ -53,7 +53,8 @@ void add_merge(CommandSet& cmds) {
       "(from the absolute paths the parts recorded) and must not have changed.");
   c.positional("PART", "part files or shard output folders").one_or_more();
   c.option("out", "DIR", "output folder").required().short_name('o');
-  c.flag("no-plots", "skip the PNG figures");
+  c.flag("no-plots", "skip the figures");
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.flag("consistency", "also the NEES/NIS plots of `otsimu bench --consistency`");
   c.flag("quiet", "no summary line on stderr");
   c.epilog("example:\n  otsimu merge out/part0 out/part1 out/part2 out/part3 --out out/sweep");
@@ -138,6 +139,7 @@ int run_merge(const Args& args) {
   OutputOptions o;
   o.plots = !args.flag("no-plots");
   o.consistency = args.flag("consistency");
+  o.figures = plot::parse_figure_format(args.get("figures"));
   o.quiet = args.flag("quiet");
   o.threads = static_cast<int>(first.header.at("threads").as_int());
   write_job_outputs(job, std::move(results), args.get("out"), o);

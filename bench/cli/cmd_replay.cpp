@@ -158,7 +158,8 @@ void add_replay(CommandSet& cmds) {
   c.option("seed", "N", "seed of the injected drop-outs").integer(0).default_value("1");
   c.option("max-bad-fraction", "F", "reject a file when more of its rows than this are bad").number(0, 1).default_value("0.5");
   c.option("out", "DIR", "output folder").required().short_name('o');
-  c.flag("no-plots", "skip the PNG figures");
+  c.flag("no-plots", "skip the figures");
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.epilog("examples:\n"
            "  otsimu replay --hdf5 ../shared/data/broad/09_undisturbed_fast_rotation_with_breaks_B.hdf5 \\\n"
            "      --ots-rate 20 --rest auto --windows 5:5:10 --filter eskf,paper,gyro --out out/broad09\n"
@@ -411,7 +412,7 @@ int run_replay(const Args& args) {
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all));
   if (!args.flag("no-plots")) {
     std::vector<std::filesystem::path> plots;
-    bench::plot_tracking(all, out.file("plots/.keep").parent_path(), &plots);
+    bench::plot_tracking(all, out.file("plots/.keep").parent_path(), &plots, plot::parse_figure_format(args.get("figures")));
     std::filesystem::remove(out.file("plots/.keep"));
   }
   if (interrupted()) throw Interrupted{};  // the staged files are dropped

@@ -145,9 +145,9 @@ void write_job_outputs(const Job& job, std::vector<bench::TrackingVariantResult>
     const bool sweep = job.command == "sweep";
     if (sweep) std::cout << bench::sweep_table(tracking) << std::flush;
     const auto plot_dir = out.file("plots/.keep").parent_path();
-    if (o.plots) bench::plot_tracking(tracking, plot_dir, &plots);
-    if (o.consistency) bench::plot_consistency(tracking, plot_dir, &plots);
-    if (sweep && o.plots) bench::plot_sweep(tracking, plot_dir, &plots);
+    if (o.plots) bench::plot_tracking(tracking, plot_dir, &plots, o.figures);
+    if (o.consistency) bench::plot_consistency(tracking, plot_dir, &plots, o.figures);
+    if (sweep && o.plots) bench::plot_sweep(tracking, plot_dir, &plots, o.figures);
     for (auto& t : tracking) {
       t.mc.traces.clear();
       all_tracking.push_back(std::move(t));
@@ -247,7 +247,8 @@ void add_sweep(CommandSet& cmds) {
         }
       });
   common_options(c);
-  c.flag("no-plots", "skip the PNG figures");
+  c.flag("no-plots", "skip the figures");
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.flag("quiet", "no progress on stderr");
   c.epilog(
       "examples:\n  otsimu sweep scenarios/paper/table5.yaml --grid occlusion.window_s=5,10 --grid ots.rate_hz=10,20 "
@@ -266,6 +267,7 @@ int run_sweep(const Args& args) {
   for (auto& p : parts) results[p.variant] = std::move(p.result);
   OutputOptions o;
   o.plots = !args.flag("no-plots");
+  o.figures = plot::parse_figure_format(args.get("figures"));
   o.quiet = args.flag("quiet");
   o.threads = threads;
   write_job_outputs(job, std::move(results), args.get("out"), o);

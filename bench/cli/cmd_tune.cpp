@@ -149,6 +149,7 @@ void add_tune(CommandSet& cmds) {
   c.option("step", "F", "CMA-ES initial step in ln units (1.5: a factor of 4.5)").number(0, 20, true).default_value("1.5");
   c.option("consistency-weight", "F", "cost of one e-fold of mean NEES outside its band").number(0, 1e6).default_value("10");
   c.flag("no-plots", "skip tune.png");
+  c.option("figures", "FORMAT", "file format of the figures").choices({"png", "pdf", "svg"}).default_value("png");
   c.flag("quiet", "no progress on stderr");
   c.epilog("examples:\n  otsimu tune scenarios/tune/synthetic.yaml --filter eskf --out out/tune\n"
            "  otsimu tune scenarios/paper/table4.yaml scenarios/paper/table5.yaml --filter eskf --budget 60 \\\n"
@@ -291,7 +292,8 @@ int run_tune(const Args& args) {
     if (std::isfinite(r.formula.objective) && r.formula.objective > 0)
       ax.hline(r.formula.objective, "formula (every scale 1)", plot::LineStyle{plot::Color::rgb(0x444444), 1.5, plot::Dash::kDashed});
     ax.xlabel("evaluation").ylabel(std::string("objective (") + bench::objective_name(o.objective) + " + NEES penalty)").grid().log_y();
-    fig.save_png(out.file("tune.png"));
+    const plot::FigureFormat figures = plot::parse_figure_format(args.get("figures"));
+    fig.save(out.file("tune" + plot::figure_extension(figures)), figures);
   }
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();

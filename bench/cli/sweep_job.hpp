@@ -39,6 +39,7 @@ std::vector<bench::PartVariant> compute_shard(const Job& job, bench::ShardSpec s
 struct OutputOptions {
   bool plots = true;
   bool consistency = false;
+  plot::FigureFormat figures = plot::FigureFormat::kPng;
   bool quiet = false;
   int threads = 1;
 };

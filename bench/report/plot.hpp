@@ -1,19 +1,22 @@
 #pragma once
-// PNG charts for reports and paper figures: line and scatter series, shaded bands (the filter's
-// +-3 sigma), vertical spans (the occlusion window), reference lines, legends, linear or log axes,
-// several panels in a grid, equal-aspect panels for projections, a legend placed in the corner
-// that hides the least data. Software rasteriser with antialiasing; text from a built-in 5x7 font
-// (ASCII plus a few symbols: degree, +-, micro, sigma, tau, omega, Delta, x, sqrt, arrow).
+// Charts for reports and paper figures, drawn with cairo in DejaVu Sans: PNG for a glance, PDF
+// (selectable, embedded text) or SVG for a paper. Line and scatter series, shaded bands (the
+// filter's ±3σ), vertical spans (the occlusion window), reference lines, legends, linear or log
+// axes, several panels in a grid, equal-aspect panels for projections, a legend placed in the
+// corner that hides the least data. Text is UTF-8 (°, ±, σ, τ, µ, √, ...). The margins are laid
+// out from the measured text, so no title, label or tick label is ever cut: a title too wide for
+// its panel is wrapped, then shrunk.
 //
 //   plot::Figure fig(1200, 700);
 //   fig.title("Orientation error through occlusion");
 //   plot::Axes& ax = fig.axes();
 //   ax.vspan(5.0, 15.0, "occluded");
-//   ax.band(t, lo, hi, "eskf +-3 sigma");
+//   ax.band(t, lo, hi, "eskf ±3σ");
 //   ax.line(t, err_deg, "eskf");
-//   ax.xlabel("time [s]").ylabel("error [deg]");
-//   fig.save_png("out/error.png");  // written to a temporary file, then renamed
+//   ax.xlabel("time [s]").ylabel("error [°]");
+//   fig.save("out/error.pdf", plot::FigureFormat::kPdf);  // a temporary file, then renamed
 //
+// Sizes are in pixels for PNG and in points (1 px = 1 pt) for PDF and SVG.
 // NaN (or, on a log axis, non-positive) samples break a line and are skipped by scatter.
 #include <cstdint>
 #include <filesystem>
@@ -21,6 +24,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace otsimu::plot {
@@ -105,6 +109,7 @@ class Axes {
 
  private:
   friend class Figure;
+  friend struct FigureRenderer;
   Axes();
   std::shared_ptr<Impl> impl_;
 };
@@ -116,6 +121,19 @@ struct Image {
   Color at(int x, int y) const;
 };
 
+enum class FigureFormat { kPng, kPdf, kSvg };
+// "png", "pdf" or "svg" (as `--figures` takes them); std::invalid_argument otherwise.
+FigureFormat parse_figure_format(std::string_view name);
+// ".png", ".pdf", ".svg".
+std::string figure_extension(FigureFormat format);
+
+// A text drawn on a figure: its string and its box in figure pixels (x right, y down), the
+// font's full line height (ascent + descent) by the advance width, rotated for the y labels.
+struct TextBox {
+  std::string text;
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
 class Figure {
  public:
   // A figure of width x height pixels with rows x cols panels (row-major). Sizes must be >= 64 px
@@ -124,24 +142,38 @@ class Figure {
 
   Figure& title(std::string text);
   Axes& axes(int row = 0, int col = 0);  // throws std::out_of_range
-  // Text scale of the font (integer multiples of 5x7 px): tick labels and axis titles, and the
-  // panel/figure titles. Defaults: 2 and 3 for figures wider than 900 px, else 1 and 2.
-  Figure& font_scale(int labels, int titles);
+  // Font sizes in pixels: tick labels, axis labels and legends; panel and figure titles.
+  // Defaults: 17 and 21 for panels at least 600 px wide, else 13 and 16.
+  Figure& font_size(double labels_px, double titles_px);
 
   Image render() const;
-  // Writes a PNG atomically: to a temporary file in the same folder, then renamed over `path`.
-  // Throws std::runtime_error naming the path and the reason on failure.
-  void save_png(const std::filesystem::path& path) const;
+  // Every text of the figure with its box, as render() and save() place it.
+  std::vector<TextBox> text_layout() const;
+  // Writes the figure atomically: to a temporary file in the same folder, then renamed over
+  // `path` (an existing file stays as it was when writing fails). Throws std::runtime_error
+  // "cannot write '<path>': <reason>" on failure.
+  void save(const std::filesystem::path& path, FigureFormat format) const;
+  void save_png(const std::filesystem::path& path) const { save(path, FigureFormat::kPng); }
 
  private:
+  friend struct FigureRenderer;  // plot_draw.cpp
   int width_, height_, rows_, cols_;
-  int label_scale_, title_scale_;
+  double label_px_, title_px_;
   std::string title_;
   std::vector<Axes> axes_;
 };
 
-// Writes an image as an 8-bit RGB PNG (temporary file + rename).
-void write_png(const Image& image, const std::filesystem::path& path);
+// The size of a one-line text in the figures' font (DejaVu Sans) at `size_px`: its advance
+// width, the font's line height, and how many of its characters the font has no glyph for
+// (they would show as boxes).
+struct TextMetrics {
+  double width = 0, height = 0;
+  int missing_glyphs = 0;
+};
+TextMetrics measure_text(std::string_view utf8, double size_px);
+// The font family the figures' text is drawn in ("DejaVu Sans" when fonts-dejavu-core is
+// installed; fontconfig's closest match otherwise).
+std::string font_family();
 
 // Tick positions a human would choose: steps of 1, 2 or 5 times a power of ten, about `target`
 // of them inside [lo, hi]. Exposed for tests.

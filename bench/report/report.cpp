@@ -229,49 +229,107 @@ std::string tracking_table(const std::vector<TrackingVariantResult>& variants) {
   return os.str();
 }
 
-void plot_tracking(const std::vector<TrackingVariantResult>& variants, const std::filesystem::path& dir,
-                   std::vector<std::filesystem::path>* written) {
-  for (std::size_t vi = 0; vi < variants.size(); ++vi) {
-    const auto& v = variants[vi];
-    const Scenario& s = v.scenario;
-    if (v.mc.traces.empty() || v.mc.traces.front().t_s.empty()) continue;
-    plot::Figure fig(1200, 700);
-    const auto traced = std::count_if(v.mc.traces.begin(), v.mc.traces.end(), [](const RunTraces& r) { return !r.t_s.empty(); });
-    fig.title(s.name + " - " + s.label + ": orientation error (" +
-              (traced == 1 ? std::string("one run") : "mean over " + std::to_string(traced) + " runs") +
-              ") and the filter's 3 sigma");
-    plot::Axes& ax = fig.axes();
+namespace {
+
+// Mean over the traced runs of filter fi's error and of its 3σ, on the first run's time grid;
+// false when no run has a trace of that filter.
+bool mean_error_traces(const MonteCarloResult& mc, std::size_t fi, std::vector<double>& mean, std::vector<double>& sig) {
+  const std::vector<double>& t = mc.traces.front().t_s;
+  mean.assign(t.size(), 0.0);
+  sig.assign(t.size(), 0.0);
+  std::size_t runs = 0;
+  for (const RunTraces& tr : mc.traces) {
+    if (tr.error_deg.size() <= fi || tr.error_deg[fi].size() != t.size()) continue;
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      mean[k] += tr.error_deg[fi][k];
+      sig[k] += 3.0 * tr.sigma_deg[fi][k];
+    }
+    ++runs;
+  }
+  if (!runs) return false;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    mean[k] /= static_cast<double>(runs);
+    sig[k] /= static_cast<double>(runs);
+  }
+  return true;
+}
+
+double finite_max(const std::vector<double>& a, const std::vector<double>& b) {
+  double m = 0.0;
+  for (const std::vector<double>* v : {&a, &b})
+    for (const double x : *v)
+      if (std::isfinite(x)) m = std::max(m, x);
+  return m;
+}
+
+// error_<scenario>_<i>: every filter's mean error and 3σ band through the occlusion. When the
+// panel's scale (set by the largest error or band, typically the gyro's) is more than 3 times the
+// other filters' largest mean error, a second panel shows the errors on their scale: the eskf's
+// and the paper filter's readable beside the gyro's drift.
+void plot_error(const TrackingVariantResult& v, std::size_t vi, const std::filesystem::path& dir,
+                std::vector<std::filesystem::path>* written, plot::FigureFormat format) {
+  const Scenario& s = v.scenario;
+  const std::vector<double>& t = v.mc.traces.front().t_s;
+  struct Curve {
+    std::size_t fi;
+    std::vector<double> mean, sig;
+    double peak;
+  };
+  std::vector<Curve> curves;
+  for (std::size_t fi = 0; fi < s.filters.size(); ++fi) {
+    Curve c{fi, {}, {}, 0.0};
+    if (!mean_error_traces(v.mc, fi, c.mean, c.sig)) continue;
+    c.peak = finite_max(c.mean, c.sig);
+    curves.push_back(std::move(c));
+  }
+  // The others: every filter but the one with the largest error or band.
+  std::size_t top_curve = 0;
+  for (std::size_t i = 0; i < curves.size(); ++i)
+    if (curves[i].peak > curves[top_curve].peak) top_curve = i;
+  double others_top = 0.0;
+  std::string others;
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    if (i == top_curve) continue;
+    others_top = std::max(others_top, finite_max(curves[i].mean, {}));
+    others += (others.empty() ? "" : " and ") + s.filters[curves[i].fi].name;
+  }
+  const bool zoom = curves.size() >= 2 && others_top > 0 && curves[top_curve].peak > 3.0 * 1.2 * others_top;
+  plot::Figure fig(1200, zoom ? 1100 : 700, zoom ? 2 : 1, 1);
+  const auto traced = std::count_if(v.mc.traces.begin(), v.mc.traces.end(), [](const RunTraces& r) { return !r.t_s.empty(); });
+  fig.title(s.name + " – " + s.label + ": orientation error (" +
+            (traced == 1 ? std::string("one run") : "mean over " + std::to_string(traced) + " runs") +
+            ") and the filter's 3σ");
+  for (int panel = 0; panel < (zoom ? 2 : 1); ++panel) {
+    plot::Axes& ax = fig.axes(panel, 0);
     if (v.occlusions_s.empty()) {
       ax.vspan(s.occlusion_start_s() - s.rest_s, s.occlusion_end_s() - s.rest_s, "occluded");
     } else {
       for (std::size_t w = 0; w < v.occlusions_s.size(); ++w)
         ax.vspan(v.occlusions_s[w].first, v.occlusions_s[w].second, w == 0 ? "occluded" : "");
     }
-    const std::vector<double>& t = v.mc.traces.front().t_s;
-    for (std::size_t fi = 0; fi < s.filters.size(); ++fi) {
-      std::vector<double> mean(t.size(), 0.0), sig(t.size(), 0.0), zero(t.size(), 0.0);
-      std::size_t runs = 0;
-      for (const RunTraces& tr : v.mc.traces) {
-        if (tr.error_deg.size() <= fi || tr.error_deg[fi].size() != t.size()) continue;
-        for (std::size_t k = 0; k < t.size(); ++k) {
-          mean[k] += tr.error_deg[fi][k];
-          sig[k] += 3.0 * tr.sigma_deg[fi][k];
-        }
-        ++runs;
-      }
-      if (!runs) continue;
-      for (std::size_t k = 0; k < t.size(); ++k) {
-        mean[k] /= static_cast<double>(runs);
-        sig[k] /= static_cast<double>(runs);
-      }
-      const plot::Color c = plot::cycle_color(fi);
-      ax.band(t, zero, sig, s.filters[fi].name + " 3 sigma", plot::FillStyle{c, 0.15});
-      ax.line(t, mean, s.filters[fi].name, plot::LineStyle{c});
+    for (const Curve& c : curves) {
+      const plot::Color col = plot::cycle_color(c.fi);
+      const std::vector<double> zero(t.size(), 0.0);
+      ax.band(t, zero, c.sig, s.filters[c.fi].name + " 3σ", plot::FillStyle{col, 0.15});
+      ax.line(t, c.mean, s.filters[c.fi].name, plot::LineStyle{col});
     }
-    ax.xlabel("time since tracking start [s]").ylabel("orientation error [deg]").grid();
-    const auto path = dir / ("error_" + s.name + "_" + std::to_string(vi) + ".png");
-    fig.save_png(path);
-    if (written) written->push_back(path);
+    ax.xlabel("time since tracking start [s]").ylabel("orientation error [°]").grid();
+    if (zoom) ax.title(panel == 0 ? "all filters" : "zoom on the errors of " + others);
+    if (panel == 1) ax.ylim(0.0, 1.2 * others_top).legend(plot::LegendPos::kNone);  // the first panel's
+  }
+  const auto path = dir / ("error_" + s.name + "_" + std::to_string(vi) + plot::figure_extension(format));
+  fig.save(path, format);
+  if (written) written->push_back(path);
+}
+
+}  // namespace
+
+void plot_tracking(const std::vector<TrackingVariantResult>& variants, const std::filesystem::path& dir,
+                   std::vector<std::filesystem::path>* written, plot::FigureFormat format) {
+  for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+    const auto& v = variants[vi];
+    if (v.mc.traces.empty() || v.mc.traces.front().t_s.empty()) continue;
+    plot_error(v, vi, dir, written, format);
   }
   // Divergence against the swept key, when the variants sweep one number.
   if (variants.size() < 2 || variants.front().scenario.swept.size() != 1) return;
@@ -302,17 +360,17 @@ void plot_tracking(const std::vector<TrackingVariantResult>& variants, const std
     floor.push_back(v.floor_deg_s);
     paper.push_back(v.scenario.paper_value().value_or(std::nan("")));
   }
-  ax.line(xs, floor, "estimation floor (1 sigma)", plot::LineStyle{plot::Color::rgb(0x444444), 1.5, plot::Dash::kDashed});
+  ax.line(xs, floor, "estimation floor (1σ)", plot::LineStyle{plot::Color::rgb(0x444444), 1.5, plot::Dash::kDashed});
   if (s0.paper)
     ax.scatter(xs, paper, "paper Table " + s0.paper->table, plot::ScatterStyle{plot::Color::rgb(0x000000), plot::Marker::kSquare, 9});
-  ax.xlabel(key).ylabel("divergence rate [deg/s]").grid().log_y();
-  const auto path = dir / ("divergence_vs_" + s0.name + ".png");
-  fig.save_png(path);
+  ax.xlabel(key).ylabel("divergence rate [°/s]").grid().log_y();
+  const auto path = dir / ("divergence_vs_" + s0.name + plot::figure_extension(format));
+  fig.save(path, format);
   if (written) written->push_back(path);
 }
 
 void plot_consistency(const std::vector<TrackingVariantResult>& variants, const std::filesystem::path& dir,
-                      std::vector<std::filesystem::path>* written) {
+                      std::vector<std::filesystem::path>* written, plot::FigureFormat format) {
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
     const auto& v = variants[vi];
     const Scenario& s = v.scenario;
@@ -374,7 +432,7 @@ void plot_consistency(const std::vector<TrackingVariantResult>& variants, const 
 
       const std::string& name = s.filters[fi].name;
       plot::Figure fig(1200, 900, 2, 1);
-      fig.title(s.name + " - " + s.label + ": " + name + ", mean of " + std::to_string(v.mc.traces.size()) + " runs");
+      fig.title(s.name + " – " + s.label + ": " + name + ", mean of " + std::to_string(v.mc.traces.size()) + " runs");
       const plot::Color c = plot::cycle_color(fi);
       const plot::Color grey = plot::Color::rgb(0x555555);
       const plot::Color band_colour = plot::Color::rgb(0x17becf);
@@ -392,8 +450,8 @@ void plot_consistency(const std::vector<TrackingVariantResult>& variants, const 
       }
       b.line(t, nis, "OTS update NIS", plot::LineStyle{c});
       b.title(nis_dof > 0 ? "OTS update NIS (mean of the updates since the previous point)" : "OTS update NIS: none recorded").xlabel("time since tracking start [s]").ylabel("NIS").grid().log_y();
-      const auto path = dir / ("consistency_" + s.name + "_" + std::to_string(vi) + "_" + name + ".png");
-      fig.save_png(path);
+      const auto path = dir / ("consistency_" + s.name + "_" + std::to_string(vi) + "_" + name + plot::figure_extension(format));
+      fig.save(path, format);
       if (written) written->push_back(path);
     }
   }
@@ -489,11 +547,11 @@ std::string calibration_table(const CalibrationVariantResult& r) {
   return os.str();
 }
 
-void plot_calibration(const CalibrationVariantResult& r, const std::filesystem::path& png) {
+void plot_calibration(const CalibrationVariantResult& r, const std::filesystem::path& path, plot::FigureFormat format) {
   if (r.runs.empty()) return;
   const CalibrationOutcome& c = r.runs.front();
   plot::Figure fig(1200, 1000, 2, 2);
-  fig.title(r.scenario.name + ": IMU2 specific force of each static pose [g0] (Figure 4 analogue, run 0)");
+  fig.title(r.scenario.name + ": IMU2 specific force of each static pose [g₀] (Figure 4 analogue, run 0)");
   std::vector<double> cx, cy;
   for (int i = 0; i <= 360; ++i) {
     cx.push_back(std::cos(i * kRadPerDeg));
@@ -515,14 +573,14 @@ void plot_calibration(const CalibrationVariantResult& r, const std::filesystem::
     top.line(cx, cy, "unit sphere", plot::LineStyle{plot::Color::rgb(0x888888), 1.5, plot::Dash::kDashed});
     top.scatter(x, y, "x-y", plot::ScatterStyle{plot::cycle_color(0)});
     top.scatter(x, z, "x-z", plot::ScatterStyle{plot::cycle_color(1), plot::Marker::kTriangle});
-    top.title(col == 0 ? "(a) before DC bias removal" : "(b) after DC bias removal").xlabel("a_x [g0]").ylabel("a_y, a_z [g0]");
-    top.xlim(-1.25, 1.25).ylim(-1.25, 1.25).grid();
+    top.title(col == 0 ? "(a) before DC bias removal" : "(b) after DC bias removal").xlabel("a_x [g₀]").ylabel("a_y, a_z [g₀]");
+    top.xlim(-1.25, 1.25).ylim(-1.25, 1.25).aspect_equal().grid();
     plot::Axes& bot = fig.axes(1, col);
     bot.hline(0.0, "", plot::LineStyle{plot::Color::rgb(0x888888), 1.0, plot::Dash::kDashed});
-    bot.scatter(idx, dev, "|a| - 1", plot::ScatterStyle{plot::cycle_color(2), plot::Marker::kCircle});
-    bot.title(col == 0 ? "|a| - g0 before" : "|a| - g0 after").xlabel("pose").ylabel("[g0]").ylim(-0.15, 0.15).grid();
+    bot.scatter(idx, dev, "|a| − 1", plot::ScatterStyle{plot::cycle_color(2), plot::Marker::kCircle});
+    bot.title(col == 0 ? "|a| − g₀ before" : "|a| − g₀ after").xlabel("pose").ylabel("[g₀]").ylim(-0.15, 0.15).grid();
   }
-  fig.save_png(png);
+  fig.save(path, format);
 }
 
 }  // namespace otsimu::bench

@@ -140,7 +140,7 @@ std::string sweep_table(const std::vector<TrackingVariantResult>& variants) {
 }
 
 void plot_sweep(const std::vector<TrackingVariantResult>& variants, const std::filesystem::path& dir,
-                std::vector<std::filesystem::path>* written) {
+                std::vector<std::filesystem::path>* written, plot::FigureFormat format) {
   if (variants.size() < 2) return;
   const Scenario& s0 = variants.front().scenario;
   for (const std::string& key : swept_keys(variants)) {
@@ -166,10 +166,10 @@ void plot_sweep(const std::vector<TrackingVariantResult>& variants, const std::f
       bottom.line(xs, tip, s0.filters[fi].name, plot::LineStyle{c, 2.0, plot::Dash::kSolid, plot::Marker::kCircle});
     }
     const std::string xl = numeric ? key : key + " (value index)";
-    top.xlabel(xl).ylabel("divergence rate [deg/s]").grid();
+    top.xlabel(xl).ylabel("divergence rate [°/s]").grid();
     bottom.xlabel(xl).ylabel("tip error at window end [mm]").grid();
-    const auto path = dir / ("sweep_" + safe(s0.name) + "_" + safe(key) + ".png");
-    fig.save_png(path);
+    const auto path = dir / ("sweep_" + safe(s0.name) + "_" + safe(key) + plot::figure_extension(format));
+    fig.save(path, format);
     if (written) written->push_back(path);
   }
 }

@@ -17,8 +17,9 @@ namespace otsimu::bench {
 Json sweep_json(const std::vector<TrackingVariantResult>& variants);
 // The same as a table per key, for stdout.
 std::string sweep_table(const std::vector<TrackingVariantResult>& variants);
-// plots/sweep_<scenario>_<key>.png: divergence rate (top) and tip error (bottom) against the key.
+// plots/sweep_<scenario>_<key>.png (or .pdf, .svg): divergence rate (top) and tip error (bottom)
+// against the key.
 void plot_sweep(const std::vector<TrackingVariantResult>& variants, const std::filesystem::path& dir,
-                std::vector<std::filesystem::path>* written);
+                std::vector<std::filesystem::path>* written, plot::FigureFormat format);
 
 }  // namespace otsimu::bench

@@ -1,13 +1,18 @@
 #include <catch2/catch.hpp>
 
-#include <png.h>
-#include <stdlib.h>
+#include <cairo.h>
+#include <sys/resource.h>
 
+#include <algorithm>
+#include <csignal>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
-#include "bench/report/font5x7.hpp"
 #include "bench/report/plot.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -18,24 +23,50 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Decodes a PNG with libpng's simplified API into 8-bit RGB.
+// Decodes a PNG with cairo into 8-bit RGB.
 plot::Image read_png(const fs::path& path) {
-  png_image png;
-  std::memset(&png, 0, sizeof png);
-  png.version = PNG_IMAGE_VERSION;
-  REQUIRE(png_image_begin_read_from_file(&png, path.c_str()) != 0);
-  png.format = PNG_FORMAT_RGB;
+  cairo_surface_t* s = cairo_image_surface_create_from_png(path.c_str());
+  REQUIRE(cairo_surface_status(s) == CAIRO_STATUS_SUCCESS);
   plot::Image img;
-  img.width = static_cast<int>(png.width);
-  img.height = static_cast<int>(png.height);
-  img.rgb.resize(PNG_IMAGE_SIZE(png));
-  REQUIRE(png_image_finish_read(&png, nullptr, img.rgb.data(), 0, nullptr) != 0);
+  img.width = cairo_image_surface_get_width(s);
+  img.height = cairo_image_surface_get_height(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  const unsigned char* data = cairo_image_surface_get_data(s);
+  for (int y = 0; y < img.height; ++y) {
+    for (int x = 0; x < img.width; ++x) {
+      std::uint32_t px = 0;
+      std::memcpy(&px, data + y * stride + 4 * x, 4);
+      img.rgb.push_back(static_cast<std::uint8_t>(px >> 16));
+      img.rgb.push_back(static_cast<std::uint8_t>(px >> 8));
+      img.rgb.push_back(static_cast<std::uint8_t>(px));
+    }
+  }
+  cairo_surface_destroy(s);
   return img;
 }
 
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs a shell command and returns its stdout ("" when it fails).
+std::string run(const std::string& command) {
+  std::string out;
+  if (FILE* p = ::popen(command.c_str(), "r")) {
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+    if (::pclose(p) != 0) out.clear();
+  }
+  return out;
+}
+
+bool have(const char* tool) { return std::system((std::string("command -v ") + tool + " >/dev/null 2>&1").c_str()) == 0; }
+
 bool near(plot::Color c, plot::Color want, int tol) {
-  return std::abs(c.r - want.r) <= tol && std::abs(c.g - want.g) <= tol &&
-         std::abs(c.b - want.b) <= tol;
+  return std::abs(c.r - want.r) <= tol && std::abs(c.g - want.g) <= tol && std::abs(c.b - want.b) <= tol;
 }
 
 struct Found {
@@ -61,10 +92,33 @@ Found find(const plot::Image& img, plot::Color want, int tol) {
 
 constexpr plot::Color kRed{255, 0, 0};
 constexpr plot::Color kBlue{0, 0, 255};
+constexpr plot::Color kWhite{255, 255, 255};
+
+// A figure with every kind of text: a long title, panel titles, unicode labels, a legend.
+plot::Figure busy_figure(int w, int h) {
+  plot::Figure fig(w, h, 2, 1);
+  fig.title("Orientation error through the occlusion window, mean over 100 runs, and the filter's 3σ band");
+  std::vector<double> t, e, s;
+  for (int i = 0; i <= 100; ++i) {
+    t.push_back(0.3 * i);
+    e.push_back(0.01 * i * i);
+    s.push_back(0.02 * i * i + 1);
+  }
+  for (int panel = 0; panel < 2; ++panel) {
+    plot::Axes& ax = fig.axes(panel, 0);
+    ax.vspan(5, 15, "occluded");
+    ax.band(t, std::vector<double>(t.size(), 0.0), s, "eskf 3σ");
+    ax.line(t, e, "eskf");
+    ax.title(panel == 0 ? "all filters" : "zoom on eskf, paper (gyro off the scale)");
+    ax.xlabel("time since tracking start [s]").ylabel("orientation error [°]");
+    if (panel == 1) ax.ylim(1e-2, 300).log_y();
+  }
+  return fig;
+}
 
 }  // namespace
 
-TEST_CASE("A PNG of the requested size is written, with the series where they belong", "[plot]") {
+TEST_CASE("A PNG of the requested size is written with the series where they belong", "[plot]") {
   TempDir dir;
   const int w = 800, h = 500;
   plot::Figure fig(w, h);
@@ -73,32 +127,31 @@ TEST_CASE("A PNG of the requested size is written, with the series where they be
   // A horizontal red line at y = 0.75 and a band 0.1..0.3, on fixed limits 0..1.
   const std::vector<double> t = {0, 0.25, 0.5, 0.75, 1.0};
   ax.line(t, std::vector<double>(5, 0.75), "estimate", {.color = kRed, .width_px = 3});
-  ax.band(t, std::vector<double>(5, 0.1), std::vector<double>(5, 0.3), "+-3 sigma",
-          {.color = kBlue, .opacity = 1.0});
-  ax.xlim(0, 1).ylim(0, 1).xlabel("time [s]").ylabel("error [deg]");
+  ax.band(t, std::vector<double>(5, 0.1), std::vector<double>(5, 0.3), "±3σ", {.color = kBlue, .opacity = 1.0});
+  ax.xlim(0, 1).ylim(0, 1).xlabel("time [s]").ylabel("error [°]");
   const fs::path png = dir.path / "fig.png";
-  fig.save_png(png);
+  fig.save(png, plot::FigureFormat::kPng);
 
   const plot::Image img = read_png(png);
   REQUIRE(img.width == w);
   REQUIRE(img.height == h);
   // Only the PNG is left in the folder (the temporary file was renamed).
-  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 1);
-
-  // The red line spans most of the width (its legend swatch is red too, at the top right).
+  CHECK(dir.entries() == std::vector<std::string>{"fig.png"});
+  // The red line spans most of the width (its legend swatch is red too).
   const Found red = find(img, kRed, 40);
   REQUIRE(red.count > 0);
   CHECK(red.xmax - red.xmin > w / 2);
-  // The opaque band covers 0.2 of the plot height over the full plot width: with a plot area of
-  // at least half the figure each way that is > (w/2) * (0.2 * h/2) pixels. It lies lower on the
-  // page than the line (y grows downwards in the image, up on the axis).
+  // The opaque band covers 0.2 of the plot height over the full plot width, lower on the page
+  // than the line (y grows downwards in the image, up on the axis).
   const Found blue = find(img, kBlue, 40);
   REQUIRE(blue.count > 0);
   CHECK(blue.count > (w / 2) * static_cast<int>(0.2 * h / 2));
   CHECK(blue.ymax > red.ymax);
-  // White background survives in the corners, and something dark (text, frame) was drawn.
-  CHECK(img.at(0, 0) == plot::Color{255, 255, 255});
-  CHECK(find(img, plot::Color{34, 34, 34}, 10).count > 100);
+  // White background in the corners, and dark text and frame.
+  CHECK(img.at(0, 0) == kWhite);
+  CHECK(find(img, plot::Color{34, 34, 34}, 30).count > 100);
+  // The file is what render() gives.
+  CHECK(img.rgb == fig.render().rgb);
 }
 
 TEST_CASE("Data map linearly onto the plot area", "[plot]") {
@@ -142,51 +195,185 @@ TEST_CASE("Log axes, spans, scatter, gaps and subplots render", "[plot]") {
   REQUIRE(blue.count > 0);
   CHECK(red.xmax < 500);
   CHECK(blue.xmin >= 500);
-  // On log-log axes a power law is a straight line: the red pixels fall from top left to bottom
-  // right across the panel.
+  // On log-log axes a power law is a straight line from top left to bottom right.
   CHECK(red.ymax - red.ymin > 200);
+  // Decade labels of the log axes: 0.01 .. 100 in plain numbers, 10⁻⁴ .. with superscripts.
+  std::vector<std::string> texts;
+  for (const plot::TextBox& b : fig.text_layout()) texts.push_back(b.text);
+  CHECK(std::find(texts.begin(), texts.end(), "0.01") != texts.end());
+  CHECK(std::find(texts.begin(), texts.end(), "10⁻⁴") != texts.end());
 }
 
-TEST_CASE("Dash patterns, equal aspect and legend placement", "[plot]") {
+TEST_CASE("Dash patterns and equal aspect and legend placement", "[plot]") {
   // A horizontal line of width 2 at three dash styles, each alone on a plot, counted by its
-  // fully covered pixels. Dashes are 8 px on and 5 px off for width 2 (on = max(6, 4 w),
-  // off = max(4, 2.5 w)) with round caps adding about w: about (8 + 2) / 13 = 0.77 of the solid
-  // count; dots (a cap of diameter 2 every max(3, 2 w) = 4 px) leave about half of it or less.
+  // strongly red pixels: dashes 8 px on and 7 px off with round caps adding 2, about 2/3 of the
+  // solid count; dots (round caps of diameter 2 every 6 px) well under half of it.
   auto count_red = [](plot::Dash dash) {
     plot::Figure fig(600, 300);
     plot::LineStyle style;
     style.color = kRed;
     style.dash = dash;
     fig.axes().hline(0.5, "", style).ylim(0, 1).xlim(0, 1);
-    return find(fig.render(), kRed, 60).count;
+    return find(fig.render(), kRed, 100).count;
   };
   const int solid = count_red(plot::Dash::kSolid);
   const int dashed = count_red(plot::Dash::kDashed);
   const int dotted = count_red(plot::Dash::kDotted);
   REQUIRE(solid > 0);
-  CHECK(dashed > 0.6 * solid);
-  CHECK(dashed < 0.9 * solid);
+  CHECK(dashed > 0.5 * solid);
+  CHECK(dashed < 0.85 * solid);
   CHECK(dotted > 0);
-  CHECK(dotted < 0.6 * solid);
+  CHECK(dotted < 0.5 * solid);
 
   // Equal aspect: the diagonal from (0, 0) to (1, 1) on a wide figure spans a square.
   plot::Figure fig(900, 400);
-  fig.axes().line(std::vector<double>{0, 1}, std::vector<double>{0, 1}, "", {.color = kRed})
-      .aspect_equal();
+  fig.axes().line(std::vector<double>{0, 1}, std::vector<double>{0, 1}, "", {.color = kRed}).aspect_equal();
   const Found red = find(fig.render(), kRed, 10);
   REQUIRE(red.count > 0);
-  // Both extents are the same data length; allow the round caps and a pixel of rounding.
   CHECK(std::abs((red.xmax - red.xmin) - (red.ymax - red.ymin)) <= 3);
   CHECK(red.xmax - red.xmin < 450);  // narrower than the plot: the x range was widened
 
   // The best legend corner avoids the data: the diagonal crosses the lower-left and upper-right
-  // corners, so the legend (grey edge) goes to the upper left, the first free corner.
+  // corners, so the legend goes to the upper left, the first free corner.
   plot::Figure wide(900, 400);
   wide.axes().line(std::vector<double>{0, 1}, std::vector<double>{0, 1}, "diagonal");
-  const Found edge = find(wide.render(), plot::Color::rgb(0xaaaaaa), 0);
-  REQUIRE(edge.count > 0);
-  CHECK(edge.xmax < 450);
-  CHECK(edge.ymax < 200);
+  const std::vector<plot::TextBox> boxes = wide.text_layout();
+  const auto entry = std::find_if(boxes.begin(), boxes.end(), [](const plot::TextBox& b) { return b.text == "diagonal"; });
+  REQUIRE(entry != boxes.end());
+  CHECK(entry->x1 < 450);
+  CHECK(entry->y1 < 200);
+}
+
+TEST_CASE("Every text lies inside the figure and none overlaps another", "[plot]") {
+  for (const auto& [w, h] : {std::pair{1200, 1000}, std::pair{500, 420}, std::pair{300, 260}}) {
+    INFO(w << " x " << h);
+    const plot::Figure fig = busy_figure(w, h);
+    const std::vector<plot::TextBox> boxes = fig.text_layout();
+    REQUIRE(boxes.size() > 10);
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+      const plot::TextBox& a = boxes[i];
+      INFO("'" << a.text << "' at [" << a.x0 << ", " << a.x1 << "] x [" << a.y0 << ", " << a.y1 << "]");
+      CHECK(a.x0 >= 0);
+      CHECK(a.y0 >= 0);
+      CHECK(a.x1 <= w);
+      CHECK(a.y1 <= h);
+      for (std::size_t j = i + 1; j < boxes.size(); ++j) {
+        const plot::TextBox& b = boxes[j];
+        INFO("and '" << b.text << "' at [" << b.x0 << ", " << b.x1 << "] x [" << b.y0 << ", " << b.y1 << "]");
+        const bool apart = a.x1 <= b.x0 + 0.5 || b.x1 <= a.x0 + 0.5 || a.y1 <= b.y0 + 0.5 || b.y1 <= a.y0 + 0.5;
+        CHECK(apart);
+      }
+    }
+    // No ink on the image's outermost rows and columns.
+    const plot::Image img = fig.render();
+    int ink = 0;
+    for (int x = 0; x < w; ++x) ink += (img.at(x, 0) != kWhite) + (img.at(x, h - 1) != kWhite);
+    for (int y = 0; y < h; ++y) ink += (img.at(0, y) != kWhite) + (img.at(w - 1, y) != kWhite);
+    CHECK(ink == 0);
+  }
+}
+
+TEST_CASE("A title too wide for the figure is wrapped or shrunk and never cut", "[plot]") {
+  const std::string title = "divergence of the gyro-only, paper and error-state filters through a ten second occlusion";
+  plot::Figure fig(300, 200);
+  fig.title(title);
+  fig.axes().line(std::vector<double>{0, 1}, std::vector<double>{0, 1});
+  std::string shown;
+  for (const plot::TextBox& b : fig.text_layout()) {
+    if (b.y0 > 40) continue;  // the title's lines come first, at the top
+    CHECK(b.x0 >= 0);
+    CHECK(b.x1 <= 300);
+    shown += (shown.empty() ? "" : " ") + b.text;
+  }
+  CHECK(shown == title);
+  // One word wider than the figure: shrunk to fit.
+  plot::Figure narrow(100, 100);
+  narrow.title("Supercalifragilisticexpialidocious");
+  const std::vector<plot::TextBox> boxes = narrow.text_layout();
+  REQUIRE(!boxes.empty());
+  CHECK(boxes.front().text == "Supercalifragilisticexpialidocious");
+  CHECK(boxes.front().x0 >= 0);
+  CHECK(boxes.front().x1 <= 100);
+}
+
+TEST_CASE("The symbols of the labels have glyphs in DejaVu Sans", "[plot]") {
+  CHECK(plot::font_family() == "DejaVu Sans");
+  const std::string symbols = "°±στωΔ√µ²⁻³×−₀";
+  const plot::TextMetrics m = plot::measure_text(symbols, 20);
+  CHECK(m.missing_glyphs == 0);
+  CHECK(m.width > 20 * 0.3 * 14);
+  // A private-use code point has no glyph: the count sees it, and its box differs from σ's.
+  const plot::TextMetrics none = plot::measure_text("\uE000", 20);
+  CHECK(none.missing_glyphs == 1);
+  CHECK(plot::measure_text("σ", 20).width != Approx(none.width));
+  CHECK(plot::measure_text("°", 20).width < plot::measure_text("deg", 20).width);
+}
+
+TEST_CASE("A PDF figure has selectable text in embedded DejaVu Sans", "[plot]") {
+  if (!have("pdftotext") || !have("pdffonts")) {
+    WARN("pdftotext / pdffonts (poppler-utils) not installed: not checked");
+    return;
+  }
+  TempDir dir;
+  const fs::path pdf = dir.path / "fig.pdf";
+  busy_figure(1200, 1000).save(pdf, plot::FigureFormat::kPdf);
+  CHECK(slurp(pdf).rfind("%PDF-", 0) == 0);
+  const std::string text = run("pdftotext -raw '" + pdf.string() + "' -");
+  CHECK_THAT(text, Catch::Contains("Orientation error through the occlusion window"));
+  CHECK_THAT(text, Catch::Contains("time since tracking start [s]"));
+  // The rotated y label comes out word by word.
+  CHECK_THAT(text, Catch::Contains("orientation") && Catch::Contains("[°]"));
+  CHECK_THAT(text, Catch::Contains("eskf 3σ"));
+  const std::string fonts = run("pdffonts '" + pdf.string() + "'");
+  CHECK_THAT(fonts, Catch::Contains("DejaVuSans"));
+  CHECK_THAT(fonts, Catch::Contains("yes"));  // embedded
+}
+
+TEST_CASE("An SVG figure is well-formed XML with the title", "[plot]") {
+  TempDir dir;
+  const fs::path svg = dir.path / "fig.svg";
+  plot::Figure fig(600, 400);
+  fig.title("error & drift <eskf>");
+  fig.axes().line(std::vector<double>{0, 1}, std::vector<double>{0, 1}, "eskf");
+  fig.save(svg, plot::FigureFormat::kSvg);
+  const std::string s = slurp(svg);
+  CHECK(s.rfind("<?xml", 0) == 0);
+  CHECK_THAT(s, Catch::Contains("<title>error &amp; drift &lt;eskf&gt;</title>"));
+  CHECK_THAT(s, Catch::Contains("</svg>"));
+  if (have("xmllint")) CHECK(std::system(("xmllint --noout '" + svg.string() + "'").c_str()) == 0);
+}
+
+TEST_CASE("A failed write leaves the old file and no temporary one", "[plot]") {
+  TempDir dir;
+  plot::Figure fig(300, 200);
+  fig.axes().line(std::vector<double>{0, 1}, std::vector<double>{0, 1}, "line");
+  CHECK_THROWS_WITH(fig.save(dir.path / "no" / "such" / "f.png", plot::FigureFormat::kPng),
+                    Catch::Contains("cannot write '") && Catch::Contains("no/such/f.png") && Catch::Contains("No such file"));
+  // A file size limit below the figure's size makes the write fail after the temporary file was
+  // opened (as root too): the old file keeps its bytes.
+  const fs::path old = dir.write("f.pdf", "old figure");
+  struct rlimit saved {};
+  REQUIRE(::getrlimit(RLIMIT_FSIZE, &saved) == 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = saved;
+  small.rlim_cur = 64;
+  REQUIRE(::setrlimit(RLIMIT_FSIZE, &small) == 0);
+  std::string message;
+  try {
+    fig.save(old, plot::FigureFormat::kPdf);
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, old_handler);
+  CHECK_THAT(message, Catch::Contains("cannot write '" + old.string() + "'") && Catch::Contains("large"));
+  CHECK(slurp(old) == "old figure");
+  CHECK(dir.entries() == std::vector<std::string>{"f.pdf"});
+  // A directory in the way: the rename fails and the directory stays as it was.
+  fs::create_directories(dir.path / "d.svg" / "inside");
+  CHECK_THROWS_WITH(fig.save(dir.path / "d.svg", plot::FigureFormat::kSvg), Catch::Contains("d.svg"));
+  CHECK(fs::is_directory(dir.path / "d.svg" / "inside"));
+  CHECK(dir.entries() == std::vector<std::string>{"d.svg", "f.pdf"});
 }
 
 TEST_CASE("Bad input is rejected with the values in the message", "[plot]") {
@@ -196,23 +383,12 @@ TEST_CASE("Bad input is rejected with the values in the message", "[plot]") {
   CHECK_THROWS_AS(fig.axes(1, 0), std::out_of_range);
   CHECK_THROWS_AS(plot::Figure(50, 50), std::invalid_argument);
   CHECK_THROWS_AS(fig.axes().xlim(1, 1), std::invalid_argument);
-  TempDir dir;
-  CHECK_THROWS_WITH(fig.save_png(dir.path / "no" / "such" / "f.png"),
-                    Catch::Contains("no/such/f.png") && Catch::Contains("No such file"));
-}
-
-TEST_CASE("The font covers printable ASCII with distinct glyphs", "[plot]") {
-  namespace f = plot::font5x7;
-  const f::Glyph blank{};
-  CHECK(f::glyph(U' ') == blank);
-  for (char32_t a = 33; a <= 126; ++a) {
-    INFO("code point " << static_cast<int>(a));
-    CHECK(f::glyph(a) != blank);
-    for (const std::uint8_t row : f::glyph(a)) CHECK(row < 32);  // 5 columns
-    for (char32_t b = a + 1; b <= 126; ++b) CHECK(f::glyph(a) != f::glyph(b));
-  }
-  CHECK(f::glyph(U'\u03c3') != f::glyph(U'?'));  // sigma has its own glyph
-  CHECK(f::glyph(U'\u4e00') == f::glyph(U'?'));  // unknown: '?'
+  CHECK_THROWS_AS(fig.font_size(0, 10), std::invalid_argument);
+  CHECK(plot::parse_figure_format("png") == plot::FigureFormat::kPng);
+  CHECK(plot::parse_figure_format("pdf") == plot::FigureFormat::kPdf);
+  CHECK(plot::parse_figure_format("svg") == plot::FigureFormat::kSvg);
+  CHECK(plot::figure_extension(plot::FigureFormat::kSvg) == ".svg");
+  CHECK_THROWS_WITH(plot::parse_figure_format("jpg"), "plot: figure format must be png, pdf or svg, got 'jpg'");
 }
 
 TEST_CASE("Nice ticks and their labels", "[plot]") {
