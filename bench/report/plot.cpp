@@ -108,12 +108,17 @@ std::vector<Tick> log_ticks(double lo, double hi, int max_labels) {
     }
     return out;
   }
-  // Less than two decades: 1-2-5 ticks, else plain linear ticks in data units.
-  for (int k = static_cast<int>(std::floor(lo)) - 1; k <= static_cast<int>(std::ceil(hi)); ++k) {
-    for (const double m : {1.0, 2.0, 5.0}) {
-      const double lv = std::log10(m) + k;
-      if (lv >= lo - eps && lv <= hi + eps) out.push_back({std::pow(10.0, lv), log_label(m * std::pow(10.0, k)), true});
+  // Less than two decades: 1-2-5 ticks; with fewer than three of them inside, 1, 2, ..., 9 times
+  // the powers of ten; with fewer than two of those, plain linear ticks in data units.
+  for (const std::vector<double>& mantissas : {std::vector<double>{1, 2, 5}, std::vector<double>{1, 2, 3, 4, 5, 6, 7, 8, 9}}) {
+    out.clear();
+    for (int k = static_cast<int>(std::floor(lo)) - 1; k <= static_cast<int>(std::ceil(hi)); ++k) {
+      for (const double m : mantissas) {
+        const double lv = std::log10(m) + k;
+        if (lv >= lo - eps && lv <= hi + eps) out.push_back({std::pow(10.0, lv), log_label(m * std::pow(10.0, k)), true});
+      }
     }
+    if (out.size() >= 3) return out;
   }
   if (out.size() >= 2) return out;
   return linear_ticks(std::pow(10.0, lo), std::pow(10.0, hi), 4);

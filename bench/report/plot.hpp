@@ -16,7 +16,7 @@
 //   ax.xlabel("time [s]").ylabel("error [°]");
 //   fig.save("out/error.pdf", plot::FigureFormat::kPdf);  // a temporary file, then renamed
 //
-// Sizes are in pixels for PNG and in points (1 px = 1 pt) for PDF and SVG.
+// Sizes are in pixels for PNG and SVG, and in points (1 px = 1 pt) for PDF.
 // NaN (or, on a log axis, non-positive) samples break a line and are skipped by scatter.
 #include <cstdint>
 #include <filesystem>

@@ -175,6 +175,7 @@ void Figure::save(const std::filesystem::path& path, FigureFormat format) const 
                            ? cairo_pdf_surface_create_for_stream(append, &bytes, width_, height_)
                            : cairo_svg_surface_create_for_stream(append, &bytes, width_, height_));
     check(cairo_surface_status(s.get()), path);
+    if (format == FigureFormat::kSvg) cairo_svg_surface_set_document_unit(s.get(), CAIRO_SVG_UNIT_PX);
     if (format == FigureFormat::kPdf) {
       cairo_pdf_surface_set_metadata(s.get(), CAIRO_PDF_METADATA_TITLE, title_.c_str());
       cairo_pdf_surface_set_metadata(s.get(), CAIRO_PDF_METADATA_CREATOR, "otsimu");

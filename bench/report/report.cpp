@@ -314,7 +314,7 @@ void plot_error(const TrackingVariantResult& v, std::size_t vi, const std::files
       ax.line(t, c.mean, s.filters[c.fi].name, plot::LineStyle{col});
     }
     ax.xlabel("time since tracking start [s]").ylabel("orientation error [°]").grid();
-    if (zoom) ax.title(panel == 0 ? "all filters" : "zoom on the errors of " + others);
+    if (zoom) ax.title(panel == 0 ? "all filters" : "zoom: the scale of the " + others + " errors");
     if (panel == 1) ax.ylim(0.0, 1.2 * others_top).legend(plot::LegendPos::kNone);  // the first panel's
   }
   const auto path = dir / ("error_" + s.name + "_" + std::to_string(vi) + plot::figure_extension(format));
