@@ -130,6 +130,10 @@ if(TARGET otsimu)
     -- $<TARGET_FILE:otsimu> pivot ${PROJECT_SOURCE_DIR}/../shared/data/pivot-poses/pivot_poses.txt)
   add_test(NAME cli.allan_too_short COMMAND ${expect} 2 "only 20 samples" ${out}
     -- $<TARGET_FILE:otsimu> allan ${data}/small_imu.csv --rate 100 --out ${out})
+  # --figures png|pdf|svg (tests/cli/figures.sh).
+  add_test(NAME cli.figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/figures.sh $<TARGET_FILE:otsimu> ${data}
+    ${CMAKE_CURRENT_BINARY_DIR}/cli_figures)
+  set_tests_properties(cli.figures PROPERTIES LABELS unit)
   # Sanity at the door of a real rig: units that cannot be right are named (tests/cli/replay_sanity.sh).
   foreach(case accel_in_g0 accel_in_mg gyro_deg_as_rad gyro_rad_as_deg time_ms_as_s time_ns_as_s columns_without_format
           zero_random_walk good)
