@@ -1,5 +1,6 @@
 #include "bench/report/plot.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -81,6 +82,23 @@ std::vector<Tick> linear_ticks(double lo, double hi, int target) {
   return out;
 }
 
+namespace {
+
+// One style per log axis: powers of ten on every label when any labelled value needs one.
+std::vector<Tick> one_label_style(std::vector<Tick> ticks) {
+  const bool powers = std::any_of(ticks.begin(), ticks.end(), [](const Tick& t) {
+    const double k = std::floor(std::log10(t.value) + 1e-9);
+    return !t.label.empty() && (k < -3 || k > 4);
+  });
+  if (powers) {
+    for (Tick& t : ticks)
+      if (!t.label.empty()) t.label = log_label(t.value, true);
+  }
+  return ticks;
+}
+
+}  // namespace
+
 // Ticks of a log axis whose limits are lo..hi in log10 units.
 std::vector<Tick> log_ticks(double lo, double hi, int max_labels) {
   std::vector<Tick> out;
@@ -88,12 +106,10 @@ std::vector<Tick> log_ticks(double lo, double hi, int max_labels) {
   const int k0 = static_cast<int>(std::ceil(lo - eps)), k1 = static_cast<int>(std::floor(hi + eps));
   const int decades = k1 - k0 + 1;
   if (decades >= 2) {
-    // One style per axis: powers of ten throughout when any decade needs one.
-    const bool powers = k0 < -3 || k1 > 4;
     const int every = std::max(1, (decades + max_labels - 1) / std::max(1, max_labels));
     for (int k = k0; k <= k1; ++k) {
       const double v = std::pow(10.0, k);
-      out.push_back({v, (k - k0) % every == 0 ? log_label(v, powers) : "", true});
+      out.push_back({v, (k - k0) % every == 0 ? log_label(v) : "", true});
     }
     if (hi - lo <= 8.0) {
       for (int k = static_cast<int>(std::floor(lo)); k <= static_cast<int>(std::ceil(hi)); ++k) {
@@ -102,11 +118,11 @@ std::vector<Tick> log_ticks(double lo, double hi, int max_labels) {
           // Two decades or less with room for labels: 2 and 5 are labelled too.
           const bool label = decades <= 2 && hi - lo <= 2.5 && max_labels >= 5 && (m == 2 || m == 5);
           if (lv >= lo - eps && lv <= hi + eps)
-            out.push_back({std::pow(10.0, lv), label ? log_label(m * std::pow(10.0, k), powers) : "", false});
+            out.push_back({std::pow(10.0, lv), label ? log_label(m * std::pow(10.0, k)) : "", false});
         }
       }
     }
-    return out;
+    return one_label_style(std::move(out));
   }
   // Less than two decades: 1-2-5 ticks; with fewer than three of them inside, 1, 2, ..., 9 times
   // the powers of ten; with fewer than two of those, plain linear ticks in data units.
@@ -118,9 +134,9 @@ std::vector<Tick> log_ticks(double lo, double hi, int max_labels) {
         if (lv >= lo - eps && lv <= hi + eps) out.push_back({std::pow(10.0, lv), log_label(m * std::pow(10.0, k)), true});
       }
     }
-    if (out.size() >= 3) return out;
+    if (out.size() >= 3) return one_label_style(std::move(out));
   }
-  if (out.size() >= 2) return out;
+  if (out.size() >= 2) return one_label_style(std::move(out));
   return linear_ticks(std::pow(10.0, lo), std::pow(10.0, hi), 4);
 }
 

@@ -2,6 +2,7 @@
 // Every margin is the size of what it holds: the title (wrapped or shrunk to the panel's width),
 // the y tick labels' widest, the rotated y label, the x tick labels and the x label, so that no
 // text reaches past the panel.
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -126,8 +127,28 @@ Layout layout(cairo_t* cr, const Axes::Impl& a, const Box& cell, double ls, doub
   return L;
 }
 
-// Frame, ticks, tick labels (a label that would overlap the previous one is left out), the
-// axis labels and the title.
+// Tick labels along one axis: the major ticks' first, then the minor ones where they overlap
+// none already placed (with a gap of `gap`). `at` gives a tick's pixel position, `extent` the
+// half-length of its label along the axis, `draw` draws it.
+template <typename At, typename Extent, typename Draw>
+void place_labels(const std::vector<Tick>& ticks, const AxisMap& m, double gap, At at, Extent extent, Draw draw) {
+  std::vector<std::pair<double, double>> taken;
+  for (const bool major : {true, false}) {
+    for (const Tick& t : ticks) {
+      if (t.major != major || t.label.empty() || !m.within(t.value)) continue;
+      const double c = at(t), h = extent(t);
+      const bool free = std::none_of(taken.begin(), taken.end(), [&](const std::pair<double, double>& r) {
+        return c + h + gap > r.first && c - h - gap < r.second;
+      });
+      if (!free) continue;
+      draw(t, c);
+      taken.emplace_back(c - h, c + h);
+    }
+  }
+}
+
+// Frame, ticks, tick labels (a label that would overlap another is left out), the axis labels
+// and the title.
 void draw_axes(cairo_t* cr, const Layout& L, const Box& cell, std::vector<TextBox>* log) {
   const Box& p = L.plot;
   const double ls = L.label_px, lh = detail::line_height(cr, ls);
@@ -137,33 +158,26 @@ void draw_axes(cairo_t* cr, const Layout& L, const Box& cell, std::vector<TextBo
   cairo_set_line_width(cr, 1.0);
   cairo_rectangle(cr, p.x0 - 0.5, p.y0 - 0.5, p.w() + 1, p.h() + 1);
   cairo_stroke(cr);
-  double last_x1 = -1e300;
+  const auto xpx = [&](const Tick& t) { return std::floor(L.ax.px(t.value)) + 0.5; };
+  const auto ypx = [&](const Tick& t) { return std::floor(L.ay.px(t.value)) + 0.5; };
   for (const Tick& t : L.xt) {
     if (!L.ax.within(t.value)) continue;
-    const double x = std::floor(L.ax.px(t.value)) + 0.5;
-    detail::set_color(cr, kFrame);
-    cairo_move_to(cr, x, p.y1 + 0.5);
-    cairo_line_to(cr, x, p.y1 + 0.5 + (t.major ? kTickLen : kTickLen / 2 + 1));
-    cairo_stroke(cr);
-    const double w = detail::text_width(cr, t.label, ls);
-    if (t.label.empty() || x - w / 2 < last_x1 + ls / 2) continue;
-    detail::set_color(cr, kText);
-    detail::draw_line(cr, t.label, ls, x, p.y1 + kTickLen + kTickGap + lh / 2, 0.5, log);
-    last_x1 = x + w / 2;
+    cairo_move_to(cr, xpx(t), p.y1 + 0.5);
+    cairo_line_to(cr, xpx(t), p.y1 + 0.5 + (t.major ? kTickLen : kTickLen / 2 + 1));
   }
-  double last_y0 = 1e300;
   for (const Tick& t : L.yt) {
     if (!L.ay.within(t.value)) continue;
-    const double y = std::floor(L.ay.px(t.value)) + 0.5;
-    detail::set_color(cr, kFrame);
-    cairo_move_to(cr, p.x0 - 0.5, y);
-    cairo_line_to(cr, p.x0 - 0.5 - (t.major ? kTickLen : kTickLen / 2 + 1), y);
-    cairo_stroke(cr);
-    if (t.label.empty() || y + lh / 2 > last_y0) continue;  // ticks run bottom to top
-    detail::set_color(cr, kText);
-    detail::draw_line(cr, t.label, ls, p.x0 - kTickLen - kTickGap, y, 1.0, log);
-    last_y0 = y - lh / 2;
+    cairo_move_to(cr, p.x0 - 0.5, ypx(t));
+    cairo_line_to(cr, p.x0 - 0.5 - (t.major ? kTickLen : kTickLen / 2 + 1), ypx(t));
   }
+  cairo_stroke(cr);
+  detail::set_color(cr, kText);
+  place_labels(
+      L.xt, L.ax, ls / 2, xpx, [&](const Tick& t) { return detail::text_width(cr, t.label, ls) / 2; },
+      [&](const Tick& t, double x) { detail::draw_line(cr, t.label, ls, x, p.y1 + kTickLen + kTickGap + lh / 2, 0.5, log); });
+  place_labels(
+      L.yt, L.ay, 0.0, ypx, [&](const Tick&) { return lh / 2; },
+      [&](const Tick& t, double y) { detail::draw_line(cr, t.label, ls, p.x0 - kTickLen - kTickGap, y, 1.0, log); });
   detail::set_color(cr, kText);
   if (!L.xlabel.empty()) {
     const double half = L.xlabel.width / 2;
