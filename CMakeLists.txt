@@ -36,6 +36,9 @@ set_target_properties(otsimu_mujoco PROPERTIES EXPORT_NAME mujoco)
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
+# The command line (bench/cli, header-only) and text formatting (bench/report, bench/cli).
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt REQUIRED)
 # HDF5 recordings (bench/io/hdf5_recording.cpp) through the C API. FindHDF5 test-compiles a C
 # program, so C is enabled, though the project compiles no C. hdf5::hdf5 is visible to bench
 # (which links it privately) and to the tests (which write small HDF5 files).

@@ -4,18 +4,16 @@
 #   studies/   tune, replay of real recordings, clips, sweeps
 #   report/    every command's JSON, CSV, tables and figures, and --check
 #   io/        recordings and stream files, JSON, output folders
-#   cli/       one thin file per command (the otsimu executable)
+#   cli/       one thin file per command on CLI11 (the otsimu_cli library; main.cpp is the executable)
 set(OTSIMU_BENCH_ROOMS scenario eval studies report io)
 set(OTSIMU_BENCH_SOURCES)
 foreach(room ${OTSIMU_BENCH_ROOMS})
   file(GLOB room_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
   list(APPEND OTSIMU_BENCH_SOURCES ${room_sources})
 endforeach()
-# The argument parser's "did you mean" matcher also serves the scenario loader and tune.
-list(APPEND OTSIMU_BENCH_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_args.cpp)
 add_library(otsimu_bench STATIC ${OTSIMU_BENCH_SOURCES})
 add_library(otsimu::bench ALIAS otsimu_bench)
-target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp PNG::PNG Threads::Threads)
+target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp PNG::PNG Threads::Threads PRIVATE fmt::fmt)
 if(TARGET otsimu::render)
   target_link_libraries(otsimu_bench PUBLIC otsimu::render)
   target_compile_definitions(otsimu_bench PUBLIC OTSIMU_HAVE_RENDER=1)
@@ -27,11 +25,16 @@ otsimu_target_defaults(otsimu_bench)
 # header exposes no HDF5 types.
 target_link_libraries(otsimu_bench PRIVATE hdf5::hdf5)
 
+# The commands (CLI11) in a library of their own, so that the tests parse command lines through
+# the real declarations (tests/bench/cli_test.cpp); main.cpp alone makes the executable.
 file(GLOB OTSIMU_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-list(FILTER OTSIMU_CLI_SOURCES EXCLUDE REGEX "/cli_args\\.cpp$")
+list(FILTER OTSIMU_CLI_SOURCES EXCLUDE REGEX "/main\\.cpp$")
 if(OTSIMU_CLI_SOURCES)
-  add_executable(otsimu ${OTSIMU_CLI_SOURCES})
-  target_link_libraries(otsimu PRIVATE otsimu::bench)
+  add_library(otsimu_cli STATIC ${OTSIMU_CLI_SOURCES})
+  target_link_libraries(otsimu_cli PUBLIC otsimu::bench CLI11::CLI11 PRIVATE fmt::fmt)
+  otsimu_target_defaults(otsimu_cli)
+  add_executable(otsimu ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+  target_link_libraries(otsimu PRIVATE otsimu_cli)
   otsimu_target_defaults(otsimu)
   set_target_properties(otsimu PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 endif()

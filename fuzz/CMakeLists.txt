@@ -6,7 +6,7 @@
 # short budget. README, "Fuzzing", says how to run one longer; fuzz/EXECUTIONS.md records runs.
 # The loaders and what they call. A harness that fails to link names what to add here.
 add_library(otsimu_fuzz_loaders STATIC
-  ${PROJECT_SOURCE_DIR}/bench/cli/cli_args.cpp
+  ${PROJECT_SOURCE_DIR}/bench/io/did_you_mean.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/hdf5_recording.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/json.cpp
   ${PROJECT_SOURCE_DIR}/bench/io/recording_io.cpp

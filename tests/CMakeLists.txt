@@ -55,7 +55,7 @@ otsimu_test_folder(test_characterisation fusion/characterisation unit otsimu::fu
 otsimu_test_folder(test_sensors sim/sensors unit otsimu::sensors)
 otsimu_test_folder(test_sim sim sim otsimu::sim)
 # test_bench links HDF5 too: the HDF5 reader's tests write their own small files with the C API.
-otsimu_test_folder(test_bench bench unit otsimu::bench hdf5::hdf5)
+otsimu_test_folder(test_bench bench unit otsimu::bench otsimu_cli hdf5::hdf5)
 otsimu_test_folder(test_regression regression regression otsimu::bench)
 if(TARGET otsimu::render)
   otsimu_test_folder(test_render sim/render render otsimu::render otsimu::bench)

@@ -7,9 +7,28 @@
 #include <cstdio>
 #include <iostream>
 
+#include "bench/cli/sweep_job.hpp"
 #include "bench/scenario/yaml_strict.hpp"
 
 namespace otsimu::cli {
+
+std::unique_ptr<Cli> make_cli() {
+  auto cmds = std::make_unique<Cli>(
+      "otsimu",
+      "Simulation testbed for tracking a surgical instrument through optical-marker occlusion:\n"
+      "OTS + IMU fusion in MuJoCo, benchmarked against the paper of Oh et al.");
+  add_simulate(*cmds);
+  add_calibrate(*cmds);
+  add_bench(*cmds);
+  add_sweep(*cmds);
+  add_merge(*cmds);
+  add_tune(*cmds);
+  add_render(*cmds);
+  add_replay(*cmds);
+  add_allan(*cmds);
+  add_pivot(*cmds);
+  return cmds;
+}
 
 Progress::Progress(std::string what, int total, bool quiet, std::string unit)
     : what_(std::move(what)), unit_(std::move(unit)), total_(total), quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}

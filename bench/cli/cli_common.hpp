@@ -6,7 +6,7 @@
 
 #include "bench/io/json.hpp"
 #include "bench/report/regression_check.hpp"
-#include "bench/cli/cli_args.hpp"
+#include "bench/cli/cli_app.hpp"
 #include "bench/scenario/scenario.hpp"
 
 namespace otsimu::cli {
@@ -57,13 +57,13 @@ int run_replay(const Args& args);
 int run_allan(const Args& args);
 int run_pivot(const Args& args);
 
-void add_simulate(CommandSet& cmds);
-void add_calibrate(CommandSet& cmds);
-void add_bench(CommandSet& cmds);
-void add_tune(CommandSet& cmds);
-void add_render(CommandSet& cmds);
-void add_replay(CommandSet& cmds);
-void add_allan(CommandSet& cmds);
-void add_pivot(CommandSet& cmds);
+void add_simulate(Cli& cmds);
+void add_calibrate(Cli& cmds);
+void add_bench(Cli& cmds);
+void add_tune(Cli& cmds);
+void add_render(Cli& cmds);
+void add_replay(Cli& cmds);
+void add_allan(Cli& cmds);
+void add_pivot(Cli& cmds);
 
 }  // namespace otsimu::cli

@@ -1,13 +1,14 @@
 // otsimu bench: the paper benchmark and any other scenario, Monte Carlo, reports, regression check.
-#include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <sstream>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "bench/cli/cli_common.hpp"
 #include "bench/cli/sweep_job.hpp"
 #include "bench/io/json.hpp"
+#include "bench/report/check_report.hpp"
 #include "bench/report/regression_check.hpp"
 #include "bench/io/output_dir.hpp"
 #include "bench/report/report.hpp"
@@ -15,30 +16,25 @@
 
 namespace otsimu::cli {
 
-void add_bench(CommandSet& cmds) {
-  Command& c = cmds.add("bench", "Monte Carlo benchmark of the filters on scenarios (the main job)");
-  c.description(
-      "Simulates each scenario's ground truth once per variant, draws the sensor noise per Monte Carlo\n"
+void add_bench(Cli& cmds) {
+  CLI::App& c = cmds.add("bench", "Monte Carlo benchmark of the filters on scenarios (the main job)", run_bench);
+  c.description("Simulates each scenario's ground truth once per variant, draws the sensor noise per Monte Carlo\n"
       "run, runs every filter named in the scenario on the same streams, and reports divergence\n"
       "rates, tip errors, visible-phase RMS and NEES/NIS beside the paper's values.\n"
       "Writes summary.json, runs.csv and plots/*.png into --out (all or nothing).");
-  c.positional("SCENARIO", "scenario YAML files, or folders of them (e.g. scenarios/paper)").one_or_more();
-  c.option("out", "DIR", "output folder").required().short_name('o');
-  c.option("runs", "N", "Monte Carlo runs per variant (default: the scenario's `runs`)").integer(1, 1000000);
-  c.option("threads", "K", "worker threads (results are identical for any count)")
-      .integer(1, 256)
-      .default_value(std::to_string(std::max(1u, std::thread::hardware_concurrency())));
-  c.option("check", "BASELINE", "compare with a baseline summary.json; exit 1 naming every worse figure");
-  c.option("tolerance", "F", "relative slack for --check (0.2 = 20 % worse allowed)").number(0, 100).default_value("0.2");
-  c.flag("no-plots", "skip the PNG figures");
-  c.flag("consistency",
-         "also plots/consistency_<scenario>_<i>_<filter>.png: the NEES and NIS time series, mean over runs, "
+  positionals(c, "SCENARIO", "scenario YAML files, or folders of them (e.g. scenarios/paper)", 1, kMany);
+  c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
+  c.add_option("--runs", "Monte Carlo runs per variant (default: the scenario's `runs`)")->type_name("N")->check(integer(1, 1000000));
+  c.add_option("--threads", "worker threads (results are identical for any count)")->type_name("K")->check(integer(1, 256))->default_str(std::to_string(std::max(1u, std::thread::hardware_concurrency())));
+  c.add_option("--check", "compare with a baseline summary.json; exit 1 naming every worse figure")->type_name("BASELINE");
+  c.add_option("--tolerance", "relative slack for --check (0.2 = 20 % worse allowed)")->type_name("F")->check(number(0, 100))->default_str("0.2");
+  flag(c, "--no-plots", "skip the PNG figures");
+  flag(c, "--consistency", "also plots/consistency_<scenario>_<i>_<filter>.png: the NEES and NIS time series, mean over runs, "
          "with their 95 % chi-square bands (written even with --no-plots)");
-  c.flag("quiet", "no progress on stderr");
-  c.option("shard", "I/N",
-           "compute only shard I of N (0 <= I < N) of the (variant, run) pairs of tracking scenarios into "
-           "DIR/part.otsimu; `otsimu merge` combines the parts into this command's outputs");
-  c.epilog("examples:\n  otsimu bench scenarios/paper --out out/paper\n"
+  flag(c, "--quiet", "no progress on stderr");
+  c.add_option("--shard", "compute only shard I of N (0 <= I < N) of the (variant, run) pairs of tracking scenarios into "
+           "DIR/part.otsimu; `otsimu merge` combines the parts into this command's outputs")->type_name("I/N");
+  c.footer("examples:\n  otsimu bench scenarios/paper --out out/paper\n"
            "  otsimu bench scenarios/paper/table4.yaml --runs 500 --out out/t4 --check bench/baselines/paper.json");
 }
 
@@ -113,9 +109,7 @@ int run_bench(const Args& args) {
         mo.stop = [] { return interrupted(); };
         bench::TrackingVariantResult v = bench::tracking_variant_result(s, setup, bench::run_monte_carlo(s, setup, mo));
         if (v.mc.interrupted) throw Interrupted{};
-        char tail[96];
-        std::snprintf(tail, sizeof tail, " in %.2f s (physics %.2f s)", v.mc.wall_s, v.physics_s);
-        progress.finish(tail);
+        progress.finish(fmt::format(" in {:.2f} s (physics {:.2f} s)", v.mc.wall_s, v.physics_s));
         total_wall += v.mc.wall_s + v.physics_s;
         total_runs += runs;
         vj.push_back(bench::tracking_variant_json(v));
@@ -147,25 +141,10 @@ int run_bench(const Args& args) {
   warn_nan_figures(summary, "bench");
 
   if (baseline) {
-    std::size_t compared = 0;
-    const auto fails = bench::check_against(summary, *baseline, args.get_double("tolerance"), compared);
-    if (!fails.empty()) {
-      for (const auto& f : fails) {
-        if (std::isnan(f.value))
-          std::cerr << "otsimu bench: regression: " << f.where << ": " << f.metric
-                    << " is not a number (the baseline has " << f.baseline << ")\n";
-        else
-          std::cerr << "otsimu bench: regression: " << f.where << ": " << f.metric << " = " << f.value
-                    << " is worse than the baseline " << f.baseline << " allows (" << f.allowed << ")\n";
-      }
-      return kExitCheckFailed;
-    }
-    if (compared == 0) {
-      std::cerr << "otsimu bench: check: no figure of this run could be compared with " << args.get("check")
-                << " (no matching variant or filter with a number in the baseline)\n";
-      return kExitCheckFailed;
-    }
-    if (!quiet) std::cerr << "check: no figure worse than " << args.get("check") << " allows\n";
+    const bench::CheckReport check =
+        bench::check_report(summary, *baseline, args.get_double("tolerance"), args.get("check"), quiet);
+    std::cerr << check.text;
+    if (!check.passed) return kExitCheckFailed;
   }
   return kExitOk;
 }

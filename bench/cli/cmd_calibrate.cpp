@@ -143,24 +143,23 @@ int calibrate_scenario(const Args& args) {
 
 }  // namespace
 
-void add_calibrate(CommandSet& cmds) {
-  Command& c = cmds.add("calibrate", "Accelerometer DC bias (Eq. 1) and axis alignment (Eq. 2)");
-  c.description(
-      "With a SCENARIO: simulates its calibration sequence (static poses of the tilt cradle) and writes\n"
+void add_calibrate(Cli& cmds) {
+  CLI::App& c = cmds.add("calibrate", "Accelerometer DC bias (Eq. 1) and axis alignment (Eq. 2)", run_calibrate);
+  c.description("With a SCENARIO: simulates its calibration sequence (static poses of the tilt cradle) and writes\n"
       "calibration.json (biases, fitted model, R_MI2 and R_OI1 with their errors against the truth,\n"
       "Table 2 and Table 3 figures) and figure4.png.\n"
       "With --accel FILE (text columns `t x y z`, any consistent units): finds the static intervals,\n"
       "fits Eq. (1) and reports the biases in the file's units (and the gyro bias at rest with --gyro).");
-  c.positional("SCENARIO", "scenario YAML file (omit with --accel)").optional();
-  c.option("out", "DIR", "output folder").required().short_name('o');
-  c.option("run", "K", "Monte Carlo run index of the simulated noise").integer(0).default_value("0");
-  c.option("accel", "FILE", "accelerometer recording `t x y z`");
-  c.option("gyro", "FILE", "gyroscope recording at the same instants");
-  c.option("gravity", "G", "|g| in the file's units (default: fitted as the sphere radius)").number(0);
-  c.option("model", "NAME", "accelerometer model").choices({"sphere", "ellipsoid"}).default_value("sphere");
-  c.option("rest", "S", "initial rest at the start of the recording [s]").number(1).default_value("50");
-  c.option("threshold", "K", "static detector threshold, times the initial-rest variance").number(1).default_value("6");
-  c.epilog("examples:\n  otsimu calibrate scenarios/paper/table3.yaml --out out/cal\n"
+  positionals(c, "SCENARIO", "scenario YAML file (omit with --accel)", 0, 1);
+  c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
+  c.add_option("--run", "Monte Carlo run index of the simulated noise")->type_name("K")->check(integer(0))->default_str("0");
+  c.add_option("--accel", "accelerometer recording `t x y z`")->type_name("FILE");
+  c.add_option("--gyro", "gyroscope recording at the same instants")->type_name("FILE");
+  c.add_option("--gravity", "|g| in the file's units (default: fitted as the sphere radius)")->type_name("G")->check(number(0));
+  c.add_option("--model", "accelerometer model")->type_name("NAME")->check(choices({"sphere", "ellipsoid"}))->default_str("sphere");
+  c.add_option("--rest", "initial rest at the start of the recording [s]")->type_name("S")->check(number(1))->default_str("50");
+  c.add_option("--threshold", "static detector threshold, times the initial-rest variance")->type_name("K")->check(number(1))->default_str("6");
+  c.footer("examples:\n  otsimu calibrate scenarios/paper/table3.yaml --out out/cal\n"
            "  otsimu calibrate --accel ../shared/data/xsens-multipose/xsens_acc.txt \\\n"
            "      --gyro ../shared/data/xsens-multipose/xsens_gyro.txt --model ellipsoid --out out/xsens");
 }

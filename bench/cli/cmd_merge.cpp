@@ -43,20 +43,19 @@ std::string foreign(const bench::Part& a, const bench::Part& b) {
 
 }  // namespace
 
-void add_merge(CommandSet& cmds) {
-  Command& c = cmds.add("merge", "Combine the parts of `bench --shard` / `sweep --shard` into one result");
-  c.description(
-      "Reads the parts (part.otsimu files, or the --out folders of the shards), checks that they are\n"
+void add_merge(Cli& cmds) {
+  CLI::App& c = cmds.add("merge", "Combine the parts of `bench --shard` / `sweep --shard` into one result", run_merge);
+  c.description("Reads the parts (part.otsimu files, or the --out folders of the shards), checks that they are\n"
       "exactly the shards 0..N-1 of one job (same program, scenarios, grid, seeds and runs), and writes\n"
       "the summary.json, runs.csv and plots/ that one process would have written: the same numbers\n"
       "for any N and any order of the parts (timing fields aside). The scenario files are read again\n"
       "(from the absolute paths the parts recorded) and must not have changed.");
-  c.positional("PART", "part files or shard output folders").one_or_more();
-  c.option("out", "DIR", "output folder").required().short_name('o');
-  c.flag("no-plots", "skip the PNG figures");
-  c.flag("consistency", "also the NEES/NIS plots of `otsimu bench --consistency`");
-  c.flag("quiet", "no summary line on stderr");
-  c.epilog("example:\n  otsimu merge out/part0 out/part1 out/part2 out/part3 --out out/sweep");
+  positionals(c, "PART", "part files or shard output folders", 1, kMany);
+  c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
+  flag(c, "--no-plots", "skip the PNG figures");
+  flag(c, "--consistency", "also the NEES/NIS plots of `otsimu bench --consistency`");
+  flag(c, "--quiet", "no summary line on stderr");
+  c.footer("example:\n  otsimu merge out/part0 out/part1 out/part2 out/part3 --out out/sweep");
 }
 
 int run_merge(const Args& args) {

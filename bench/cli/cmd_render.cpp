@@ -37,34 +37,30 @@ std::pair<int, int> parse_size(const std::string& v) {
 
 }  // namespace
 
-void add_render(CommandSet& cmds) {
-  Command& c = cmds.add("render", "Render an offscreen clip of one run: truth, estimate, lines of sight");
-  c.description(
-      "Simulates a scenario variant exactly as `otsimu bench` does for one Monte Carlo run (same seed,\n"
+void add_render(Cli& cmds) {
+  CLI::App& c = cmds.add("render", "Render an offscreen clip of one run: truth, estimate, lines of sight", run_render);
+  c.description("Simulates a scenario variant exactly as `otsimu bench` does for one Monte Carlo run (same seed,\n"
       "same streams, same filter run) and renders it offscreen through OSMesa: the stage, marker,\n"
       "instrument, OTS and hand; the filter's estimate as a translucent ghost instrument; the lines of\n"
       "sight from the OTS lenses to each sphere (green seen, red blocked); and a text panel with the\n"
       "time, OTS state, filter, orientation error and tip error. Writes an MP4 (H.264) through ffmpeg\n"
       "when it is installed, else a folder of PNG frames, and says which on stderr. No display needed.");
-  c.positional("SCENARIO", "scenario YAML file");
-  c.option("out", "FILE", "clip to write (.mp4), or a folder for PNG frames").required().short_name('o');
-  c.option("variant", "K", "variant index (0-based, in file order)").integer(0).default_value("0");
-  c.option("run", "K", "Monte Carlo run index (as in runs.csv of otsimu bench)").integer(0).default_value("0");
-  c.option("filter", "NAME", "filter whose estimate is shown (default: the scenario's first)");
-  c.option("camera", "VIEW", "viewpoint").choices({"side", "top", "ots"}).default_value("side");
-  c.option("size", "WxH", "frame size in pixels (even numbers for MP4)").default_value("640x480").check(size_problem);
-  c.option("fps", "N", "video frames per second").number(0.0, 240.0, true).default_value("30");
-  c.option("speed", "X", "simulated seconds per video second").number(0.0, 100.0, true).default_value("1");
-  c.option("from", "S", "start of the clip [s of simulated time; default: the start of the run]").number(0.0);
-  c.option("to", "S", "end of the clip [s; default: the end of the run]").number(0.0);
-  c.option("format", "F", "auto: MP4 if ffmpeg is found, else PNG frames").choices({"auto", "mp4", "png"})
-      .default_value("auto");
-  c.option("quality", "Q", "fast (no shadows or reflections) or full").choices({"fast", "full"})
-      .default_value("fast");
-  c.option("ghost-gain", "G", "draw the ghost's orientation error magnified G times (>= 1)").number(1.0)
-      .default_value("1");
-  c.option("ffmpeg", "PATH", "the encoder (a name on PATH or a path)").default_value("ffmpeg");
-  c.flag("quiet", "no progress on stderr");
+  positionals(c, "SCENARIO", "scenario YAML file", 1, 1);
+  c.add_option("-o,--out", "clip to write (.mp4), or a folder for PNG frames")->type_name("FILE")->required();
+  c.add_option("--variant", "variant index (0-based, in file order)")->type_name("K")->check(integer(0))->default_str("0");
+  c.add_option("--run", "Monte Carlo run index (as in runs.csv of otsimu bench)")->type_name("K")->check(integer(0))->default_str("0");
+  c.add_option("--filter", "filter whose estimate is shown (default: the scenario's first)")->type_name("NAME");
+  c.add_option("--camera", "viewpoint")->type_name("VIEW")->check(choices({"side", "top", "ots"}))->default_str("side");
+  c.add_option("--size", "frame size in pixels (even numbers for MP4)")->type_name("WxH")->default_str("640x480")->check(check(size_problem));
+  c.add_option("--fps", "video frames per second")->type_name("N")->check(number(0.0, 240.0, true))->default_str("30");
+  c.add_option("--speed", "simulated seconds per video second")->type_name("X")->check(number(0.0, 100.0, true))->default_str("1");
+  c.add_option("--from", "start of the clip [s of simulated time; default: the start of the run]")->type_name("S")->check(number(0.0));
+  c.add_option("--to", "end of the clip [s; default: the end of the run]")->type_name("S")->check(number(0.0));
+  c.add_option("--format", "auto: MP4 if ffmpeg is found, else PNG frames")->type_name("F")->check(choices({"auto", "mp4", "png"}))->default_str("auto");
+  c.add_option("--quality", "fast (no shadows or reflections) or full")->type_name("Q")->check(choices({"fast", "full"}))->default_str("fast");
+  c.add_option("--ghost-gain", "draw the ghost's orientation error magnified G times (>= 1)")->type_name("G")->check(number(1.0))->default_str("1");
+  c.add_option("--ffmpeg", "the encoder (a name on PATH or a path)")->type_name("PATH")->default_str("ffmpeg");
+  flag(c, "--quiet", "no progress on stderr");
 }
 
 int run_render(const Args& args) {

@@ -2,9 +2,10 @@
 // the same summary.json / runs.csv / plots as `otsimu bench`.
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <sstream>
+
+#include <fmt/format.h>
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/io/json.hpp"
@@ -12,6 +13,7 @@
 #include "bench/io/hdf5_recording.hpp"
 #include "fusion/calibration/static_detection.hpp"
 #include "bench/studies/replay.hpp"
+#include "bench/report/replay_report.hpp"
 #include "bench/report/report.hpp"
 #include "fusion/filters/filters.hpp"
 
@@ -85,18 +87,83 @@ std::optional<Vec3> parse_vec3(std::string_view text) {
   return std::nullopt;
 }
 
-std::string fmt(double x, int prec) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", prec, x);
-  return buf;
+// The motion calibration's settings and the filters' OTS noise, from the first source that has it;
+// returns that source.
+std::string ots_noise_settings(const Args& args, const bench::ReplayCalibration& cal, const bench::Recording& rec,
+                               TimeNs rest_end, bench::ReplaySettings& set) {
+  std::string ots_noise_source;
+  const bool motion = args.get("motion-calibration") == "on";
+  set.motion_calibration = motion;
+  if (!motion)
+    for (const char* key : {"time-offset", "gyro-map", "ots-noise-floor-deg"})
+      if (args.has(key))
+        throw UsageError(std::string("otsimu replay: --") + key + " is part of the motion calibration, which --motion-calibration off turns off");
+  if (args.has("time-offset")) set.motion.given_offset_s = args.get_double("time-offset") * 1e-3;
+  set.motion.gyro_map = args.get("gyro-map") == "on";
+  set.motion.ots_noise_floor_rad = args.get_double("ots-noise-floor-deg") * kRadPerDeg;
+  if (args.has("ots-noise-deg") || cal.ots_orientation_sigma_deg) {
+    const double sigma = (args.has("ots-noise-deg") ? args.get_double("ots-noise-deg") : *cal.ots_orientation_sigma_deg) * kRadPerDeg;
+    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
+    ots_noise_source = args.has("ots-noise-deg") ? "--ots-noise-deg" : "calibration file";
+    set.motion.ots_noise = false;
+  } else if (args.has("sensors") && set.sensors.ots.model == bench::OtsSpec::Model::kPose) {
+    const double sigma = set.sensors.ots.orientation_noise_deg * kRadPerDeg;
+    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
+    ots_noise_source = "--sensors (pose model)";
+    set.motion.ots_noise = false;
+  } else if (motion) {
+    ots_noise_source = "estimated from the visible motion";
+  } else if (const auto cov = bench::ots_orientation_cov_at_rest(rec.stream, rec.t0_ns, rest_end)) {
+    set.ots_cov_theta_O = *cov;
+    ots_noise_source = "estimated over the start-up rest (too small in motion on a real rig)";
+  } else {
+    ots_noise_source = "default 0.12 deg (too few frames in the rest to estimate it)";
+    std::cerr << "otsimu replay: warning: OTS noise: " << ots_noise_source << "\n";
+  }
+  return ots_noise_source;
+}
+
+// The calibration files (into `cal`), the sensors, the filters and the OTS rate of the command line.
+bench::ReplaySettings replay_settings(const Args& args, bench::ReplayCalibration& cal) {
+  if (args.has("calibration")) cal = bench::load_replay_calibration(args.get("calibration"));
+  if (args.has("tip")) {
+    cal.fusion.p_MT_M = bench::load_pivot_tip(args.get("tip"));
+    cal.tip_given = true;
+  }
+  bench::ReplaySettings set;
+  if (args.has("sensors")) set.sensors = bench::load_scenario(args.get("sensors")).front();
+  if (args.has("imu-params")) {
+    const bench::KalibrImu k = bench::load_kalibr_imu(args.get("imu-params"));
+    bench::apply_kalibr_imu(k, set.sensors.imu1);
+    bench::apply_kalibr_imu(k, set.sensors.imu2);
+    if (k.gyroscope_random_walk && *k.gyroscope_random_walk == 0)
+      std::cerr << "otsimu replay: warning: " << args.get("imu-params")
+                << ": gyroscope_random_walk is 0: the filters will take the gyro bias as constant and stop learning it "
+                   "(an Allan deviation over too short a record reads 0; use a longer still recording or a datasheet value)\n";
+  }
+  std::vector<bench::FilterSpec> specs;
+  for (const std::string& name : split_names(args.get("filter"))) {
+    bench::FilterSpec spec;
+    spec.name = name;
+    for (const bench::FilterSpec& f : set.sensors.filters)
+      if (f.name == name) spec = f;  // the scenario's tuning for it
+    specs.push_back(spec);
+  }
+  set.sensors.filters = specs;
+  set.calibration = cal.fusion;
+  set.tip_dir_M = cal.fusion.p_MT_M;
+  set.instrument_length_m = cal.instrument_length_mm ? *cal.instrument_length_mm * 1e-3
+                            : cal.tip_given          ? cal.fusion.p_MT_M.norm()
+                                                     : set.sensors.instrument_length_mm * 1e-3;
+  if (args.has("ots-rate")) set.ots_rate_hz = args.get_double("ots-rate");
+  return set;
 }
 
 }  // namespace
 
-void add_replay(CommandSet& cmds) {
-  Command& c = cmds.add("replay", "Run the filters on a recording, with occlusion injected by time windows");
-  c.description(
-      "Reads an IMU file and an OTS file (as `otsimu simulate` writes them, a generic CSV described by\n"
+void add_replay(Cli& cmds) {
+  CLI::App& c = cmds.add("replay", "Run the filters on a recording, with occlusion injected by time windows", run_replay);
+  c.description("Reads an IMU file and an OTS file (as `otsimu simulate` writes them, a generic CSV described by\n"
       "--imu-columns / --ots-columns, or 4x4 pose lines), or one HDF5 file (--hdf5, BROAD's layout by\n"
       "default), withholds the OTS frames inside each --occlude or --windows window from the filters and\n"
       "scores them over it: against --truth when given, else against the withheld frames themselves\n"
@@ -110,56 +177,43 @@ void add_replay(CommandSet& cmds) {
       "Writes summary.json, runs.csv and plots/*.png into --out (all or nothing), as `otsimu bench`.\n"
       "Times are seconds from the recording's first sample. The filters start after the start-up rest\n"
       "(--rest, or rest_s of --calibration, else 5 s), whose mean IMU2 rate is the initial gyro bias.");
-  c.option("imu", "FILE", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns");
-  c.option("imu1", "FILE", "IMU1 (on the OTS) as CSV with the same --imu-columns");
-  c.option("ots", "FILE", "OTS poses of the marker, in --format");
-  c.option("hdf5", "FILE", "instead of --imu/--ots: one HDF5 file with both streams (e.g. a BROAD trial)");
-  c.option("hdf5-layout", "SPEC", "its dataset names: 'broad', or gyro=D,accel=D,quat=D[:xyzw],pos=D,movement=D,rate=ATTR")
-      .default_value("broad");
-  c.option("truth", "FILE", "independent reference orientation, in --format (otsimu: truth.csv)");
-  c.option("format", "NAME", "layout of --ots and --truth").choices({"otsimu", "csv", "poses"}).default_value("otsimu");
-  c.option("imu-columns", "SPEC", "column mapping of a generic IMU CSV (grammar in scenarios/README.md)");
-  c.option("ots-columns", "SPEC", "column mapping of a generic OTS CSV (--format csv)");
-  c.option("truth-columns", "SPEC", "column mapping of a generic truth CSV (default: --ots-columns)");
-  c.option("calibration", "FILE", "R_MI2, R_OI1, accelerometer biases, tip, rest (YAML; or calibrate's calibration.json)");
-  c.option("tip", "FILE", "pivot.yaml of `otsimu pivot` (tip offset for the tip error)");
-  c.option("rest", "S|auto", "start-up rest from the recording's start [s], or auto: the still start found from the data")
-      .check([](std::string_view v) {
+  c.add_option("--imu", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns")->type_name("FILE");
+  c.add_option("--imu1", "IMU1 (on the OTS) as CSV with the same --imu-columns")->type_name("FILE");
+  c.add_option("--ots", "OTS poses of the marker, in --format")->type_name("FILE");
+  c.add_option("--hdf5", "instead of --imu/--ots: one HDF5 file with both streams (e.g. a BROAD trial)")->type_name("FILE");
+  c.add_option("--hdf5-layout", "its dataset names: 'broad', or gyro=D,accel=D,quat=D[:xyzw],pos=D,movement=D,rate=ATTR")->type_name("SPEC")->default_str("broad");
+  c.add_option("--truth", "independent reference orientation, in --format (otsimu: truth.csv)")->type_name("FILE");
+  c.add_option("--format", "layout of --ots and --truth")->type_name("NAME")->check(choices({"otsimu", "csv", "poses"}))->default_str("otsimu");
+  c.add_option("--imu-columns", "column mapping of a generic IMU CSV (grammar in scenarios/README.md)")->type_name("SPEC");
+  c.add_option("--ots-columns", "column mapping of a generic OTS CSV (--format csv)")->type_name("SPEC");
+  c.add_option("--truth-columns", "column mapping of a generic truth CSV (default: --ots-columns)")->type_name("SPEC");
+  c.add_option("--calibration", "R_MI2, R_OI1, accelerometer biases, tip, rest (YAML; or calibrate's calibration.json)")->type_name("FILE");
+  c.add_option("--tip", "pivot.yaml of `otsimu pivot` (tip offset for the tip error)")->type_name("FILE");
+  c.add_option("--rest", "start-up rest from the recording's start [s], or auto: the still start found from the data")->type_name("S|auto")->check(check([](std::string_view v) {
         double x = 0;
         return v == "auto" || (parse_number(v, x) && x >= 0) ? "" : "expects seconds >= 0 or 'auto'";
-      });
-  c.option("sensors", "SCENARIO", "a scenario describing the sensors and filter tuning (imu, ots, filters)");
-  c.option("imu-params", "FILE", "Kalibr imu.yaml with the IMU noise densities (e.g. from `otsimu allan`)");
-  c.option("ots-noise-deg", "SIGMA", "the filters' OTS orientation noise, 1 sigma per axis [deg]").number(0, 90, true);
-  c.option("filter", "NAME[,NAME]", "filters to run").required().check(filter_problem);
-  c.option("occlude", "START:END", "occlusion window [s]; repeat for more").repeated().check(window_problem);
-  c.option("windows", "N:L:V", "instead of --occlude: N windows of L s during movement, each after at least V s visible")
-      .check([](std::string_view v) { return parse_placement(v) ? "" : "expects N:L:V (N >= 1 windows, L > 0 s, V >= 0 s)"; });
-  c.option("ots-rate", "HZ", "thin the OTS stream to a tracker's rate; the full-rate frames left out become the reference")
-      .number(0, 1e5, true);
-  c.option("motion-calibration", "on|off",
-           "estimate the IMU-OTS time offset, R_MI2 and the gyro's scale / non-orthogonality and the OTS noise from the "
-           "visible motion, and apply them")
-      .choices({"on", "off"})
-      .default_value("on");
-  c.option("gyro-map", "on|off", "with the motion calibration: estimate and apply R_MI2 and the gyro's scale / non-orthogonality")
-      .choices({"on", "off"})
-      .default_value("on");
-  c.option("time-offset", "MS", "the IMU-OTS time offset instead of its estimate [ms] (IMU stamp = OTS stamp + offset)").number();
-  c.option("ots-noise-floor-deg", "SIGMA", "the OTS noise estimated from motion is never below this [deg]")
-      .number(0, 90, true)
-      .default_value("0.01");
-  c.option("inject-bias-step", "DEG_S[,Y,Z]", "fault: add this gyro bias (per axis, or one value for all) from --inject-from on")
-      .check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s"; });
-  c.option("inject-bias-ramp", "DEG_S2[,Y,Z]", "fault: add a gyro bias growing at this rate from --inject-from on")
-      .check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s^2"; });
-  c.option("inject-dropouts", "P", "fault: hide each visible OTS frame after --inject-from with probability P").number(0, 1);
-  c.option("inject-from", "S", "when the faults start [s from the recording's start] (default: the end of the rest)").number(0);
-  c.option("seed", "N", "seed of the injected drop-outs").integer(0).default_value("1");
-  c.option("max-bad-fraction", "F", "reject a file when more of its rows than this are bad").number(0, 1).default_value("0.5");
-  c.option("out", "DIR", "output folder").required().short_name('o');
-  c.flag("no-plots", "skip the PNG figures");
-  c.epilog("examples:\n"
+      }));
+  c.add_option("--sensors", "a scenario describing the sensors and filter tuning (imu, ots, filters)")->type_name("SCENARIO");
+  c.add_option("--imu-params", "Kalibr imu.yaml with the IMU noise densities (e.g. from `otsimu allan`)")->type_name("FILE");
+  c.add_option("--ots-noise-deg", "the filters' OTS orientation noise, 1 sigma per axis [deg]")->type_name("SIGMA")->check(number(0, 90, true));
+  c.add_option("--filter", "filters to run")->type_name("NAME[,NAME]")->required()->check(check(filter_problem));
+  repeated(c.add_option("--occlude", "occlusion window [s]; repeat for more")->type_name("START:END"))->check(check(window_problem));
+  c.add_option("--windows", "instead of --occlude: N windows of L s during movement, each after at least V s visible")->type_name("N:L:V")->check(check([](std::string_view v) { return parse_placement(v) ? "" : "expects N:L:V (N >= 1 windows, L > 0 s, V >= 0 s)"; }));
+  c.add_option("--ots-rate", "thin the OTS stream to a tracker's rate; the full-rate frames left out become the reference")->type_name("HZ")->check(number(0, 1e5, true));
+  c.add_option("--motion-calibration", "estimate the IMU-OTS time offset, R_MI2 and the gyro's scale / non-orthogonality and the OTS noise from the "
+           "visible motion, and apply them")->type_name("on|off")->check(choices({"on", "off"}))->default_str("on");
+  c.add_option("--gyro-map", "with the motion calibration: estimate and apply R_MI2 and the gyro's scale / non-orthogonality")->type_name("on|off")->check(choices({"on", "off"}))->default_str("on");
+  c.add_option("--time-offset", "the IMU-OTS time offset instead of its estimate [ms] (IMU stamp = OTS stamp + offset)")->type_name("MS")->check(number());
+  c.add_option("--ots-noise-floor-deg", "the OTS noise estimated from motion is never below this [deg]")->type_name("SIGMA")->check(number(0, 90, true))->default_str("0.01");
+  c.add_option("--inject-bias-step", "fault: add this gyro bias (per axis, or one value for all) from --inject-from on")->type_name("DEG_S[,Y,Z]")->check(check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s"; }));
+  c.add_option("--inject-bias-ramp", "fault: add a gyro bias growing at this rate from --inject-from on")->type_name("DEG_S2[,Y,Z]")->check(check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s^2"; }));
+  c.add_option("--inject-dropouts", "fault: hide each visible OTS frame after --inject-from with probability P")->type_name("P")->check(number(0, 1));
+  c.add_option("--inject-from", "when the faults start [s from the recording's start] (default: the end of the rest)")->type_name("S")->check(number(0));
+  c.add_option("--seed", "seed of the injected drop-outs")->type_name("N")->check(integer(0))->default_str("1");
+  c.add_option("--max-bad-fraction", "reject a file when more of its rows than this are bad")->type_name("F")->check(number(0, 1))->default_str("0.5");
+  c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
+  flag(c, "--no-plots", "skip the PNG figures");
+  c.footer("examples:\n"
            "  otsimu replay --hdf5 ../shared/data/broad/09_undisturbed_fast_rotation_with_breaks_B.hdf5 \\\n"
            "      --ots-rate 20 --rest auto --windows 5:5:10 --filter eskf,paper,gyro --out out/broad09\n"
            "  otsimu simulate scenarios/paper/table4.yaml --out rec\n"
@@ -232,37 +286,7 @@ int run_replay(const Args& args) {
   const bench::RecordingFiles files = recording_files(args);
 
   bench::ReplayCalibration cal;
-  if (args.has("calibration")) cal = bench::load_replay_calibration(args.get("calibration"));
-  if (args.has("tip")) {
-    cal.fusion.p_MT_M = bench::load_pivot_tip(args.get("tip"));
-    cal.tip_given = true;
-  }
-  bench::ReplaySettings set;
-  if (args.has("sensors")) set.sensors = bench::load_scenario(args.get("sensors")).front();
-  if (args.has("imu-params")) {
-    const bench::KalibrImu k = bench::load_kalibr_imu(args.get("imu-params"));
-    bench::apply_kalibr_imu(k, set.sensors.imu1);
-    bench::apply_kalibr_imu(k, set.sensors.imu2);
-    if (k.gyroscope_random_walk && *k.gyroscope_random_walk == 0)
-      std::cerr << "otsimu replay: warning: " << args.get("imu-params")
-                << ": gyroscope_random_walk is 0: the filters will take the gyro bias as constant and stop learning it "
-                   "(an Allan deviation over too short a record reads 0; use a longer still recording or a datasheet value)\n";
-  }
-  std::vector<bench::FilterSpec> specs;
-  for (const std::string& name : split_names(args.get("filter"))) {
-    bench::FilterSpec spec;
-    spec.name = name;
-    for (const bench::FilterSpec& f : set.sensors.filters)
-      if (f.name == name) spec = f;  // the scenario's tuning for it
-    specs.push_back(spec);
-  }
-  set.sensors.filters = specs;
-  set.calibration = cal.fusion;
-  set.tip_dir_M = cal.fusion.p_MT_M;
-  set.instrument_length_m = cal.instrument_length_mm ? *cal.instrument_length_mm * 1e-3
-                            : cal.tip_given          ? cal.fusion.p_MT_M.norm()
-                                                     : set.sensors.instrument_length_mm * 1e-3;
-  if (args.has("ots-rate")) set.ots_rate_hz = args.get_double("ots-rate");
+  bench::ReplaySettings set = replay_settings(args, cal);
 
   const bench::Recording rec = bench::read_recording(files);
   for (const recording::ReadReport& r : rec.reports)
@@ -306,39 +330,10 @@ int run_replay(const Args& args) {
   }
   set.occlude_s = windows;
 
-  // The filters' OTS noise, first source that has it.
-  std::string ots_noise_source;
-  const bool motion = args.get("motion-calibration") == "on";
-  set.motion_calibration = motion;
-  if (!motion)
-    for (const char* key : {"time-offset", "gyro-map", "ots-noise-floor-deg"})
-      if (args.has(key))
-        throw UsageError(std::string("otsimu replay: --") + key + " is part of the motion calibration, which --motion-calibration off turns off");
-  if (args.has("time-offset")) set.motion.given_offset_s = args.get_double("time-offset") * 1e-3;
-  set.motion.gyro_map = args.get("gyro-map") == "on";
-  set.motion.ots_noise_floor_rad = args.get_double("ots-noise-floor-deg") * kRadPerDeg;
-  if (args.has("ots-noise-deg") || cal.ots_orientation_sigma_deg) {
-    const double sigma = (args.has("ots-noise-deg") ? args.get_double("ots-noise-deg") : *cal.ots_orientation_sigma_deg) * kRadPerDeg;
-    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
-    ots_noise_source = args.has("ots-noise-deg") ? "--ots-noise-deg" : "calibration file";
-    set.motion.ots_noise = false;
-  } else if (args.has("sensors") && set.sensors.ots.model == bench::OtsSpec::Model::kPose) {
-    const double sigma = set.sensors.ots.orientation_noise_deg * kRadPerDeg;
-    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
-    ots_noise_source = "--sensors (pose model)";
-    set.motion.ots_noise = false;
-  } else if (motion) {
-    ots_noise_source = "estimated from the visible motion";
-  } else if (const auto cov = bench::ots_orientation_cov_at_rest(rec.stream, rec.t0_ns, rest_end)) {
-    set.ots_cov_theta_O = *cov;
-    ots_noise_source = "estimated over the start-up rest (too small in motion on a real rig)";
-  } else {
-    ots_noise_source = "default 0.12 deg (too few frames in the rest to estimate it)";
-    std::cerr << "otsimu replay: warning: OTS noise: " << ots_noise_source << "\n";
-  }
+  std::string ots_noise_source = ots_noise_settings(args, cal, rec, rest_end, set);
   if (!args.has("calibration"))
     std::cerr << "otsimu replay: warning: no --calibration: R_MI2 = R_OI1 = identity"
-              << (motion ? " before the motion calibration" : "") << ", accelerometer biases 0"
+              << (set.motion_calibration ? " before the motion calibration" : "") << ", accelerometer biases 0"
               << (cal.tip_given ? "" : ", tip along +z of the marker") << ", rest " << set.rest_s << " s\n";
   else if (!cal.defaulted.empty()) {
     std::cerr << "otsimu replay: warning: " << cal.source << " does not give";
@@ -350,8 +345,8 @@ int run_replay(const Args& args) {
                  "(EBIMU-class) noise\n";
   set.faults = fault_injection(args, rest_end, rec.t0_ns);
   if (set.faults.at_ns < rest_end)
-    throw UsageError("otsimu replay: --inject-from " + fmt(args.get_double("inject-from"), 3) +
-                     " s lies inside the start-up rest (it ends at " + fmt(set.rest_s, 3) +
+    throw UsageError(fmt::format("otsimu replay: --inject-from {:.3f} s lies inside the start-up rest (it ends at {:.3f}",
+                                 args.get_double("inject-from"), set.rest_s) +
                      " s): the fault would enter the bias measured there");
 
   bench::ReplayResult result;
@@ -371,41 +366,12 @@ int run_replay(const Args& args) {
 
   if (interrupted()) throw Interrupted{};  // Ctrl-C during the work: nothing written
   OutputDir out(args.get("out"));
-  Json summary = Json::object();
-  summary["command"] = "replay";
-  Json rj = bench::replay_inputs_json(rec, result, cal);
-  rj["ots_noise_deg"] = std::sqrt(result.ots_cov_theta_O.trace() / 3.0) * kDegPerRad;
-  rj["ots_noise_per_rad_s_deg"] = result.ots_sigma_per_rad_s * kDegPerRad;
-  rj["ots_noise_source"] = ots_noise_source;
-  rj["rest_source"] = rest_source;
-  if (!movement_source.empty()) rj["windows_placed_by"] = movement_source;
-  if (set.ots_rate_hz) {
-    rj["ots_rate_hz"] = *set.ots_rate_hz;
-    rj["ots_thinned_out"] = result.ots_thinned_out;
-  }
-  if (result.motion) rj["motion_calibration"] = bench::motion_calibration_json(*result.motion);
-  if (set.faults.any()) rj["faults"] = bench::fault_json(set.faults, rec.t0_ns, result.faults_hidden);
-  summary["replay"] = rj;
-  Json sj = Json::object();
-  sj["name"] = result.variant.scenario.name;
-  sj["file"] = files.hdf5.empty() ? files.ots.string() : files.hdf5.string();
-  sj["experiment"] = "tracking";
-  Json vj = bench::tracking_variant_json(result.variant);
-  vj.erase("paper_divergence_rate_deg_s");
-  vj.erase("ots_noise_about_stage_axis_deg");           // needs the stage axis: simulations only
-  vj.erase("ots_predicted_noise_about_stage_axis_deg");
-  vj.erase("gyro_bias_drift_since_rest_deg_s");         // needs the true bias
-  if (!rec.truth && !set.ots_rate_hz) vj.erase("rms_visible_raw_ots_deg");  // the OTS against itself
-  vj["calibration"] = rj.at("calibration");
-  Json health_json = Json::object();
-  for (const auto& [name, lines] : bench::health_warnings(result.variant)) health_json[name] = Json::array_of(lines);
-  vj["health_warnings"] = health_json;
-  Json variants = Json::array();
-  variants.push_back(vj);
-  sj["variants"] = variants;
-  Json scenarios = Json::array();
-  scenarios.push_back(sj);
-  summary["scenarios"] = scenarios;
+  bench::ReplaySources sources;
+  sources.file = files.hdf5.empty() ? files.ots.string() : files.hdf5.string();
+  sources.ots_noise = ots_noise_source;
+  sources.rest = rest_source;
+  sources.movement = movement_source;
+  const Json summary = bench::replay_summary_json(rec, set, result, cal, sources);
   write_text_file(out.file("summary.json"), summary.dump() + "\n");
   std::vector<bench::TrackingVariantResult> all{result.variant};
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all));
@@ -419,20 +385,7 @@ int run_replay(const Args& args) {
 
   if (result.motion) std::cout << bench::motion_calibration_text(*result.motion);
   std::cout << bench::tracking_table(all);
-  std::cout << "reference: " << result.reference << "; " << result.ots_withheld << " of " << result.ots_visible_recorded
-            << " visible OTS frames withheld in " << set.occlude_s.size() << " window(s)";
-  if (args.has("windows")) {
-    std::cout << " (placed by " << movement_source << ":";
-    for (const auto& [a, b] : set.occlude_s) std::cout << " " << fmt(a, 1) << "-" << fmt(b, 1);
-    std::cout << " s)";
-  }
-  std::cout << "; rest " << fmt(set.rest_s, 2) << " s (" << rest_source << "); OTS noise "
-            << fmt(std::sqrt(result.ots_cov_theta_O.trace() / 3.0) * kDegPerRad, 4) << " deg";
-  if (result.ots_sigma_per_rad_s > 0) std::cout << " + " << fmt(result.ots_sigma_per_rad_s * kDegPerRad, 4) << " deg per rad/s";
-  std::cout << " (" << ots_noise_source << ")\n";
-  if (set.faults.any()) std::cout << "faults injected from " << fmt(ns_to_s(set.faults.at_ns - rec.t0_ns), 2) << " s\n";
-  const std::string health = bench::health_text(result.variant);
-  std::cout << (health.empty() ? "health: no warnings\n" : health);
+  std::cout << bench::replay_text(rec, set, result, sources);
   std::cerr << "wrote " << out.committed_files().size() << " files to " << out.out().string() << "\n";
   warn_nan_figures(summary, "replay");
   return kExitOk;

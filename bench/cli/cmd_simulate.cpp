@@ -31,18 +31,17 @@ std::string replay_calibration_yaml(const bench::Scenario& s, std::uint64_t run,
 
 }  // namespace
 
-void add_simulate(CommandSet& cmds) {
-  Command& c = cmds.add("simulate", "Write one run's IMU, OTS and truth streams as CSV");
-  c.description(
-      "Simulates a scenario variant in MuJoCo and the sensor models for one Monte Carlo run (the same\n"
+void add_simulate(Cli& cmds) {
+  CLI::App& c = cmds.add("simulate", "Write one run's IMU, OTS and truth streams as CSV", run_simulate);
+  c.description("Simulates a scenario variant in MuJoCo and the sensor models for one Monte Carlo run (the same\n"
       "streams `otsimu bench` draws for that run) and writes imu.csv (both IMUs), ots.csv (every frame,\n"
       "with a visibility column and the reason a frame was hidden) and truth.csv (1 kHz), SI units, and\n"
       "calibration.yaml: the calibration the bench gives the filters for that run (from the truth, or\n"
       "estimated from the run's static poses), in the form `otsimu replay --calibration` reads.");
-  c.positional("SCENARIO", "scenario YAML file");
-  c.option("out", "DIR", "output folder").required().short_name('o');
-  c.option("variant", "K", "variant index (0-based, in file order)").integer(0).default_value("0");
-  c.option("run", "K", "Monte Carlo run index (selects the noise draw)").integer(0).default_value("0");
+  positionals(c, "SCENARIO", "scenario YAML file", 1, 1);
+  c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
+  c.add_option("--variant", "variant index (0-based, in file order)")->type_name("K")->check(integer(0))->default_str("0");
+  c.add_option("--run", "Monte Carlo run index (selects the noise draw)")->type_name("K")->check(integer(0))->default_str("0");
 }
 
 int run_simulate(const Args& args) {

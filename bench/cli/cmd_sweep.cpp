@@ -199,23 +199,19 @@ int write_shard(const Job& job, bench::ShardSpec shard, const Args& args) {
   return kExitOk;
 }
 
-void common_options(Command& c) {
-  c.option("out", "DIR", "output folder (with --shard: the part, DIR/part.otsimu)").required().short_name('o');
-  c.option("runs", "N", "Monte Carlo runs per variant (default: the scenario's `runs`)").integer(1, 1000000);
-  c.option("threads", "K", "worker threads (results are identical for any count)")
-      .integer(1, 256)
-      .default_value(std::to_string(std::max(1u, std::thread::hardware_concurrency())));
-  c.option("shard", "I/N",
-           "compute only shard I of N (0 <= I < N) of the (variant, run) pairs and write a part for "
-           "`otsimu merge` (the same numbers for any N)")
-      .check([](std::string_view v) {
+void common_options(CLI::App& c) {
+  c.add_option("-o,--out", "output folder (with --shard: the part, DIR/part.otsimu)")->type_name("DIR")->required();
+  c.add_option("--runs", "Monte Carlo runs per variant (default: the scenario's `runs`)")->type_name("N")->check(integer(1, 1000000));
+  c.add_option("--threads", "worker threads (results are identical for any count)")->type_name("K")->check(integer(1, 256))->default_str(std::to_string(std::max(1u, std::thread::hardware_concurrency())));
+  c.add_option("--shard", "compute only shard I of N (0 <= I < N) of the (variant, run) pairs and write a part for "
+           "`otsimu merge` (the same numbers for any N)")->type_name("I/N")->check(check([](std::string_view v) {
         try {
           (void)bench::parse_shard(v);
           return std::string();
         } catch (const std::invalid_argument&) {
           return std::string("expects I/N with 0 <= I < N");
         }
-      });
+      }));
 }
 
 }  // namespace
@@ -227,30 +223,26 @@ int run_bench_shard(const Args& args) {
   return write_shard(job, bench::parse_shard(args.get("shard")), args);
 }
 
-void add_sweep(CommandSet& cmds) {
-  Command& c = cmds.add("sweep", "Monte Carlo over a parameter grid of scenario keys (shardable)");
-  c.description(
-      "Expands each scenario into the cartesian product of the --grid values (and of a `grid:` key in\n"
+void add_sweep(Cli& cmds) {
+  CLI::App& c = cmds.add("sweep", "Monte Carlo over a parameter grid of scenario keys (shardable)", run_sweep);
+  c.description("Expands each scenario into the cartesian product of the --grid values (and of a `grid:` key in\n"
       "the file), each variant validated like any scenario and labelled by its values, and runs the\n"
       "Monte Carlo of `otsimu bench` on every variant. Besides bench's outputs, summary.json has a\n"
       "\"sweep\" block and plots/sweep_<scenario>_<key>.png the divergence rate and tip error against\n"
       "each swept key. With --shard I/N only that share is computed; `otsimu merge` combines the parts.");
-  c.positional("SCENARIO", "scenario YAML files, or folders of them").one_or_more();
-  c.option("grid", "KEY=V1,V2,...", "a swept key (dotted, e.g. occlusion.accumulate_s=5,10,20); repeatable")
-      .repeated()
-      .check([](std::string_view v) {
+  positionals(c, "SCENARIO", "scenario YAML files, or folders of them", 1, kMany);
+  repeated(c.add_option("--grid", "a swept key (dotted, e.g. occlusion.accumulate_s=5,10,20); repeatable")->type_name("KEY=V1,V2,..."))->check(check([](std::string_view v) {
         try {
           (void)bench::parse_grid_arg(std::string(v));
           return std::string();
         } catch (const std::invalid_argument&) {
           return std::string("expects KEY=V1,V2,...");
         }
-      });
+      }));
   common_options(c);
-  c.flag("no-plots", "skip the PNG figures");
-  c.flag("quiet", "no progress on stderr");
-  c.epilog(
-      "examples:\n  otsimu sweep scenarios/paper/table5.yaml --grid occlusion.window_s=5,10 --grid ots.rate_hz=10,20 "
+  flag(c, "--no-plots", "skip the PNG figures");
+  flag(c, "--quiet", "no progress on stderr");
+  c.footer("examples:\n  otsimu sweep scenarios/paper/table5.yaml --grid occlusion.window_s=5,10 --grid ots.rate_hz=10,20 "
       "--runs 20 --out out/sweep\n"
       "  seq 0 3 | parallel otsimu sweep S.yaml --grid ... --shard {}/4 --threads 1 --out out/part{}\n"
       "  otsimu merge out/part* --out out/sweep");

@@ -1,7 +1,9 @@
 // otsimu: the command line. Library code never prints or exits; this file maps what the
 // commands throw onto messages on stderr and exit codes (cli_common.hpp).
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/cli/sweep_job.hpp"
@@ -15,38 +17,14 @@
 using namespace otsimu;
 
 int main(int argc, char** argv) {
-  cli::CommandSet cmds("otsimu",
-                       "Simulation testbed for tracking a surgical instrument through optical-marker occlusion:\n"
-                       "OTS + IMU fusion in MuJoCo, benchmarked against the paper of Oh et al.");
-  cli::add_simulate(cmds);
-  cli::add_calibrate(cmds);
-  cli::add_bench(cmds);
-  cli::add_sweep(cmds);
-  cli::add_merge(cmds);
-  cli::add_tune(cmds);
-  cli::add_render(cmds);
-  cli::add_replay(cmds);
-  cli::add_allan(cmds);
-  cli::add_pivot(cmds);
+  const std::unique_ptr<cli::Cli> cmds = cli::make_cli();
   try {
-    const cli::Invocation inv = cmds.parse(argc, argv);
-    if (inv.help) {
-      std::cout << inv.help_text;
-      return cli::kExitOk;
-    }
+    const cli::Parsed parsed = cmds->parse(std::vector<std::string>(argv + std::min(argc, 1), argv + argc));
+    std::cout << parsed.out;
+    std::cerr << parsed.err;
+    if (parsed.command.empty()) return parsed.exit_code;
     install_interrupt_handlers();
-    if (inv.command == "simulate") return cli::run_simulate(inv.args);
-    if (inv.command == "calibrate") return cli::run_calibrate(inv.args);
-    if (inv.command == "bench") return cli::run_bench(inv.args);
-    if (inv.command == "sweep") return cli::run_sweep(inv.args);
-    if (inv.command == "merge") return cli::run_merge(inv.args);
-    if (inv.command == "tune") return cli::run_tune(inv.args);
-    if (inv.command == "render") return cli::run_render(inv.args);
-    if (inv.command == "replay") return cli::run_replay(inv.args);
-    if (inv.command == "allan") return cli::run_allan(inv.args);
-    if (inv.command == "pivot") return cli::run_pivot(inv.args);
-    std::cerr << cmds.help();
-    return cli::kExitUsage;
+    return cmds->run(parsed.command);
   } catch (const cli::UsageError& e) {
     std::cerr << e.what() << "\n(see otsimu --help)\n";
     return cli::kExitUsage;

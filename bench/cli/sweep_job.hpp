@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "bench/cli/cli_args.hpp"
+#include "bench/cli/cli_app.hpp"
 #include "bench/io/json.hpp"
 #include "bench/report/report.hpp"
 #include "bench/scenario/scenario.hpp"
@@ -52,7 +52,7 @@ int run_bench_shard(const Args& args);
 
 int run_sweep(const Args& args);
 int run_merge(const Args& args);
-void add_sweep(CommandSet& cmds);
-void add_merge(CommandSet& cmds);
+void add_sweep(Cli& cmds);
+void add_merge(Cli& cmds);
 
 }  // namespace otsimu::cli

@@ -14,7 +14,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "bench/cli/cli_args.hpp"
+#include "bench/io/did_you_mean.hpp"
 
 namespace otsimu {
 

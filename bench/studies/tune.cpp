@@ -9,7 +9,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "bench/cli/cli_args.hpp"
+#include "bench/io/did_you_mean.hpp"
 #include "sim/sensors/rng.hpp"
 
 namespace otsimu::bench {
