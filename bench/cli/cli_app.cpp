@@ -272,7 +272,9 @@ CLI::Option* flag(CLI::App& app, const std::string& names, const std::string& he
 
 CLI::Option* positionals(CLI::App& app, const std::string& name, const std::string& help, int min, int max) {
   CLI::Option* o = app.add_option(name, help);
-  o->expected(min, max);
+  // CLI11 fills a positional only up to its minimum count (or on with allow_extra_args): an
+  // optional one expects 1 and is not required.
+  o->expected(std::max(min, 1), max);
   if (max == kMany) o->allow_extra_args()->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   if (min > 0) o->required();
   return o;

@@ -51,6 +51,16 @@ TEST_CASE("Options and positionals reach the command as given", "[cli]") {
   CHECK_THROWS_AS(a.get("no-such-option"), std::logic_error);
 }
 
+TEST_CASE("An optional positional takes its value when given", "[cli]") {
+  const Outcome given = parse({"calibrate", "s.yaml", "--run", "0", "--out", "o"});
+  REQUIRE(given.parsed.exit_code == 0);
+  CHECK(given.cli->args("calibrate").get_all("SCENARIO") == std::vector<std::string>{"s.yaml"});
+  const Outcome absent = parse({"calibrate", "--out", "o"});
+  REQUIRE(absent.parsed.exit_code == 0);
+  CHECK_FALSE(absent.cli->args("calibrate").has("SCENARIO"));
+  CHECK(usage_error({"calibrate", "a.yaml", "b.yaml", "--out", "o"}) == "otsimu calibrate: unexpected argument 'b.yaml'");
+}
+
 TEST_CASE("A negative number is taken as a value and repeated options keep every value", "[cli]") {
   const Outcome o = parse({"replay", "--imu", "i.csv", "--ots", "o.csv", "--filter", "eskf", "--time-offset", "-1.5",
                            "--occlude", "1:2", "--occlude=3:4", "-o", "out"});
@@ -95,7 +105,7 @@ TEST_CASE("An unknown option or command gets a did-you-mean hint", "[cli]") {
 TEST_CASE("A usage error ends with the command's usage line", "[cli]") {
   const Outcome o = parse({"bench", "a.yaml", "--runs", "x", "--out", "o"});
   CHECK(o.parsed.exit_code == 2);
-  CHECK(o.parsed.err.find("\nUsage: otsimu bench ") != std::string::npos);
+  CHECK(o.parsed.err.find("\nusage: otsimu bench --out DIR [options] SCENARIO...\n") != std::string::npos);
   CHECK(o.parsed.err.find("(see otsimu bench --help)") != std::string::npos);
 }
 
