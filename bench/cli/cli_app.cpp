@@ -84,6 +84,29 @@ std::string mismatch_message(const std::string& what) {
   return what;
 }
 
+// CLI11 appends each check's description to the type name: "NAME:(one of {a, b})". The name alone,
+// and the rest for the help text.
+std::string type_name(const CLI::Option* o) {
+  const std::string t = o->get_type_name();
+  return t.substr(0, t.find(":("));
+}
+std::string type_note(const CLI::Option* o) {
+  const std::string t = o->get_type_name();
+  const std::size_t p = t.find(":(");
+  return p == std::string::npos ? "" : " " + t.substr(p + 1);
+}
+
+// "--out is required" -> "missing required option --out DIR", "SCENARIO is required" -> "missing SCENARIO".
+std::string required_message(const CLI::App& command, const std::string& what) {
+  const std::string tail = " is required";
+  if (what.size() <= tail.size() || what.compare(what.size() - tail.size(), tail.size(), tail) != 0) return what;
+  const std::string name = what.substr(0, what.size() - tail.size());
+  const CLI::Option* o = command.get_option_no_throw(name);
+  if (o == nullptr) return what;
+  if (o->get_positional()) return "missing " + name;
+  return fmt::format("missing required option {} {}", name, type_name(o));
+}
+
 bool is_help(const std::string& a) { return a == "--help" || a == "-h"; }
 
 constexpr std::size_t kHelpWidth = 80, kColumn = 30;
@@ -136,7 +159,7 @@ class HelpFormatter : public CLI::Formatter {
         const std::string p = o->get_name() + (o->get_expected_max() > 1 ? "..." : "");
         positionals += " " + (o->get_required() ? p : "[" + p + "]");
       } else if (o->get_required()) {
-        u += " " + o->get_name() + " " + o->get_type_name();
+        u += " " + o->get_name() + " " + type_name(o);
       } else {
         optional = true;
       }
@@ -148,12 +171,12 @@ class HelpFormatter : public CLI::Formatter {
   // "--runs N", "SCENARIO ..."; the default and "required" go to the description, as the old help had them.
   std::string make_option_opts(const CLI::Option* o) const override {
     std::string out;
-    if (o->get_type_size() != 0 && !o->get_type_name().empty()) out += " " + o->get_type_name();
+    if (o->get_type_size() != 0 && !type_name(o).empty()) out += " " + type_name(o);
     if (o->get_expected_max() > 1) out += " ...";
     return out;
   }
   std::string make_option_desc(const CLI::Option* o) const override {
-    std::string d = o->get_description();
+    std::string d = o->get_description() + type_note(o);
     if (o->get_required() && !o->get_positional()) d += " (required)";
     if (!o->get_default_str().empty()) d += " (default: " + o->get_default_str() + ")";
     return wrap(d, kHelpWidth - kColumn);
@@ -355,6 +378,10 @@ Parsed Cli::parse(const std::vector<std::string>& argv) {
   std::vector<std::string> reversed(argv.rbegin(), argv.rend());  // CLI11 takes them from the back
   try {
     app_.parse(reversed);
+  } catch (const CLI::RequiredError& e) {
+    p.exit_code = 2;
+    p.err = usage_message(name, required_message(*app_.get_subcommand(name), e.what()));
+    return p;
   } catch (const CLI::ArgumentMismatch& e) {
     p.exit_code = 2;
     p.err = usage_message(name, mismatch_message(e.what()));

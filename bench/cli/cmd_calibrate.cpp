@@ -1,14 +1,12 @@
 // otsimu calibrate: Eq. (1) and Eq. (2) on a simulated calibration sequence, or Eq. (1) and the
 // gyro bias at rest on a user's recording.
-#include <cmath>
-#include <cstdio>
 #include <iostream>
-#include <sstream>
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/io/json.hpp"
 #include "bench/io/output_dir.hpp"
 #include "bench/io/recording_io.hpp"
+#include "bench/report/calibrate_report.hpp"
 #include "bench/report/report.hpp"
 #include "bench/eval/runner.hpp"
 #include "fusion/calibration/accel_fit.hpp"
@@ -16,9 +14,6 @@
 
 namespace otsimu::cli {
 namespace {
-
-Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
-Json quat_json(const Quat& q) { return Json::array_of(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
 
 int calibrate_recording(const Args& args) {
   const std::string accel_file = args.get("accel");
@@ -46,60 +41,25 @@ int calibrate_recording(const Args& args) {
   calib::SphereFitOptions so;
   so.free_radius = !args.has("gravity");
   if (args.has("gravity")) so.radius = args.get_double("gravity");
-  const calib::SphereFit sphere = calib::fit_sphere(means, so);
-  Json j = Json::object();
-  j["accel_file"] = accel_file;
-  j["units"] = "as in the file";
-  j["static_intervals"] = det.intervals.size();
-  j["detector"] = Json::object();
-  j["detector"]["init_rest_s"] = dopt.init_rest_s;
-  j["detector"]["window_samples"] = dopt.window_samples;
-  j["detector"]["threshold_multiplier"] = dopt.threshold_multiplier;
-  Json sj = Json::object();
-  sj["bias"] = vec_json(sphere.bias);
-  sj["bias_sigma"] = vec_json(sphere.cov_bias.diagonal().cwiseSqrt());
-  sj["radius"] = sphere.radius;
-  sj["rms_before"] = sphere.rms_before;
-  sj["rms_after"] = sphere.rms_after;
-  j["sphere"] = sj;
-  std::ostringstream os;
-  os << accel_file << ": " << det.intervals.size() << " static intervals (rest " << dopt.init_rest_s
-     << " s, threshold x" << dopt.threshold_multiplier << ")\n";
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "  sphere (Eq. 1)  bias %.2f %.2f %.2f  radius %.2f  RMS |a|-r %.3f -> %.3f\n",
-                sphere.bias.x(), sphere.bias.y(), sphere.bias.z(), sphere.radius, sphere.rms_before, sphere.rms_after);
-  os << buf;
+  bench::RecordingCalibration c;
+  c.accel_file = accel_file;
+  c.detector = dopt;
+  c.static_intervals = det.intervals.size();
+  c.sphere = calib::fit_sphere(means, so);
   if (args.get("model") == "ellipsoid") {
     calib::EllipsoidFitOptions eo;
     if (args.has("gravity")) eo.gravity = args.get_double("gravity");
-    else eo.gravity = sphere.radius;  // scale then stays in the file's units
-    const calib::EllipsoidFit e = calib::fit_ellipsoid(means, eo);
-    Json ej = Json::object();
-    ej["bias"] = vec_json(e.bias);
-    ej["bias_sigma"] = vec_json(e.cov_bias.diagonal().cwiseSqrt());
-    ej["scale"] = vec_json(e.scale);
-    ej["misalignment_rad"] = vec_json(e.misalignment);
-    ej["rms_after"] = e.rms_after;
-    j["ellipsoid"] = ej;
-    j["sphere_minus_ellipsoid_bias"] = vec_json(sphere.bias - e.bias);
-    std::snprintf(buf, sizeof buf, "  ellipsoid      bias %.2f %.2f %.2f  RMS after %.3f  (sphere - ellipsoid: %.1f %.1f %.1f)\n",
-                  e.bias.x(), e.bias.y(), e.bias.z(), e.rms_after, sphere.bias.x() - e.bias.x(),
-                  sphere.bias.y() - e.bias.y(), sphere.bias.z() - e.bias.z());
-    os << buf;
+    else eo.gravity = c.sphere.radius;  // scale then stays in the file's units
+    c.ellipsoid = calib::fit_ellipsoid(means, eo);
   }
   if (gyr) {
     std::vector<Vec3> rest(raw.gyro.begin(), raw.gyro.begin() + static_cast<std::ptrdiff_t>(det.init_samples));
-    const calib::GyroBias gb = calib::gyro_bias_at_rest(rest);
-    j["gyro_bias"] = vec_json(gb.bias);
-    j["gyro_bias_std_error"] = vec_json(gb.std_error);
-    std::snprintf(buf, sizeof buf, "  gyro bias at rest %.2f %.2f %.2f (+- %.2f %.2f %.2f)\n", gb.bias.x(), gb.bias.y(),
-                  gb.bias.z(), gb.std_error.x(), gb.std_error.y(), gb.std_error.z());
-    os << buf;
+    c.gyro_bias = calib::gyro_bias_at_rest(rest);
   }
-  write_text_file(out.file("calibration.json"), j.dump() + "\n");
+  write_text_file(out.file("calibration.json"), bench::recording_calibration_json(c).dump() + "\n");
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
-  std::cout << os.str();
+  std::cout << bench::recording_calibration_text(c);
   return kExitOk;
 }
 
@@ -112,28 +72,7 @@ int calibrate_scenario(const Args& args) {
   bench::CalibrationVariantResult r;
   r.scenario = s;
   r.runs.push_back(bench::estimate_calibration(s, setup, run));
-  const bench::CalibrationOutcome& c = r.runs.front();
-  Json j = bench::calibration_json(r);
-  Json est = Json::object();
-  est["accel_bias_I1_m_s2"] = vec_json(c.fusion.accel_bias_I1);
-  est["accel_bias_I2_m_s2"] = vec_json(c.fusion.accel_bias_I2);
-  est["accel_bias_error_I1_m_s2"] = vec_json(c.accel_bias_error_I1);
-  est["accel_bias_error_I2_m_s2"] = vec_json(c.accel_bias_error_I2);
-  est["model"] = s.calibration.model == bench::CalibrationSpec::AccelModel::kEllipsoid ? "ellipsoid" : "sphere";
-  est["q_MI2_wxyz"] = quat_json(c.fusion.q_MI2);
-  est["q_MI2_error_deg"] = c.q_MI2_error_deg;
-  est["q_OI1_wxyz"] = quat_json(c.fusion.q_OI1);
-  est["q_OI1_error_deg"] = c.q_OI1_error_deg;
-  est["q_OI1_fully_observable"] = c.fusion.q_OI1_known;
-  if (c.alignment) {
-    est["gravity_dir_O"] = vec_json(c.alignment->gravity_dir_O);
-    est["cov_MI2_rad2_diag"] = vec_json(c.alignment->cov_MI2.diagonal());
-    est["residual_mean_g0"] = vec_json(c.alignment->residual_mean_g0);
-    est["residual_rms_g0"] = vec_json(c.alignment->residual_rms_g0);
-  }
-  j["estimate"] = est;
-  j["run"] = run;
-  write_text_file(out.file("calibration.json"), j.dump() + "\n");
+  write_text_file(out.file("calibration.json"), bench::scenario_calibration_json(r, run).dump() + "\n");
   bench::plot_calibration(r, out.file("figure4.png"));
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();

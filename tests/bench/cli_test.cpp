@@ -83,8 +83,9 @@ TEST_CASE("Usage errors name the command the option and the value", "[cli]") {
         "otsimu replay: --format expects one of {otsimu, csv, poses}, got 'cvs'; did you mean 'csv'?");
   CHECK(usage_error({"replay", "--filter", "eskf", "--out", "o", "--occlude", "2:1"}).rfind(
             "otsimu replay: --occlude expects START:END", 0) == 0);
-  CHECK(usage_error({"bench", "--out", "o"}) == "otsimu bench: SCENARIO is required");
-  CHECK(usage_error({"bench", "a.yaml"}) == "otsimu bench: --out is required");
+  CHECK(usage_error({"bench", "--out", "o"}) == "otsimu bench: missing SCENARIO");
+  CHECK(usage_error({"bench", "a.yaml"}) == "otsimu bench: missing required option --out DIR");
+  CHECK(usage_error({"tune", "a.yaml", "--out", "o"}) == "otsimu tune: missing required option --filter NAME");
   CHECK(usage_error({"bench", "a.yaml", "--out", "o", "--quiet=1"}) == "otsimu bench: --quiet is a flag and takes no value");
   CHECK(usage_error({"bench", "a.yaml", "--out", "o", "--out", "p"}) == "otsimu bench: --out given more than once");
   CHECK(usage_error({"bench", "a.yaml", "--out", "o", "--runs"}) == "otsimu bench: --runs expects a value (N)");
@@ -127,6 +128,9 @@ TEST_CASE("Help is text to print with exit code 0", "[cli]") {
     CHECK(o.parsed.out.find("--tolerance") != std::string::npos);
     CHECK(o.parsed.out.find("0.2") != std::string::npos);  // defaults are shown
   }
+  const Outcome tune = parse({"tune", "--help"});
+  CHECK(tune.parsed.out.find("usage: otsimu tune --out DIR --filter NAME [options] SCENARIO...\n") == 0);
+  CHECK(tune.parsed.out.find("the filter to tune (one of {paper, eskf, gyro})") != std::string::npos);
   CHECK(parse({"help", "nope"}).parsed.exit_code == 2);
 }
 
