@@ -6,7 +6,8 @@
 
 #include "bench/io/json.hpp"
 #include "bench/report/regression_check.hpp"
-#include "bench/cli/cli_args.hpp"
+#include "bench/cli/cli_app.hpp"
+#include "bench/report/plot.hpp"
 #include "bench/scenario/scenario.hpp"
 
 namespace otsimu::cli {
@@ -45,6 +46,10 @@ bench::Scenario selected_variant(const Args& args, const std::string& command);
 // without a word.
 void warn_nan_figures(const Json& summary, const std::string& command);
 
+// --figures png|pdf|svg (default png): the file format of every figure a command writes.
+void add_figures_option(CLI::App& command);
+plot::FigureFormat figures_format(const Args& args);
+
 // SCENARIO arguments: files, or folders whose *.yaml files are taken in name order.
 std::vector<std::filesystem::path> expand_scenarios(const std::vector<std::string>& args);
 
@@ -57,13 +62,13 @@ int run_replay(const Args& args);
 int run_allan(const Args& args);
 int run_pivot(const Args& args);
 
-void add_simulate(CommandSet& cmds);
-void add_calibrate(CommandSet& cmds);
-void add_bench(CommandSet& cmds);
-void add_tune(CommandSet& cmds);
-void add_render(CommandSet& cmds);
-void add_replay(CommandSet& cmds);
-void add_allan(CommandSet& cmds);
-void add_pivot(CommandSet& cmds);
+void add_simulate(Cli& cmds);
+void add_calibrate(Cli& cmds);
+void add_bench(Cli& cmds);
+void add_tune(Cli& cmds);
+void add_render(Cli& cmds);
+void add_replay(Cli& cmds);
+void add_allan(Cli& cmds);
+void add_pivot(Cli& cmds);
 
 }  // namespace otsimu::cli
