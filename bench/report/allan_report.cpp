@@ -147,11 +147,11 @@ void plot_allan(const AllanStudy& s, const std::filesystem::path& path, plot::Fi
       }
       const plot::Color col = plot::cycle_color(ci++);
       ax.line(tau, adev, c.name, plot::LineStyle{col, 2.0});
-      ax.line(tau, white, "N " + sci(c.fit.white_density), plot::LineStyle{col, 1.0, plot::Dash::kDashed});
+      ax.line(tau, white, "N = " + sci(c.fit.white_density), plot::LineStyle{col, 1.0, plot::Dash::kDashed});
       if (c.fit.random_walk > 0)
-        ax.line(tau, walk, "K " + sci(c.fit.random_walk), plot::LineStyle{col, 1.0, plot::Dash::kDotted});
+        ax.line(tau, walk, "K = " + sci(c.fit.random_walk), plot::LineStyle{col, 1.0, plot::Dash::kDotted});
     }
-    ax.xlabel("tau [s]").ylabel(std::string("Allan deviation [") + (sensor == std::string("gyro") ? "rad/s" : "m/s^2") + "]");
+    ax.xlabel("τ [s]").ylabel(std::string("Allan deviation σ(τ) [") + (sensor == std::string("gyro") ? "rad/s" : "m/s²") + "]");
     ax.title(sensor).loglog().grid();
   }
   fig.save(path, format);
