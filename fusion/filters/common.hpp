@@ -1,5 +1,6 @@
 #pragma once
-// Small pieces every filter shares: per-stream timestamp guards, input checks, the tip.
+// Small pieces every filter shares: what it derives from its configuration, per-stream timestamp
+// guards, input checks, the tip.
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -7,9 +8,37 @@
 #include <Eigen/Core>
 
 #include "fusion/filter.hpp"
+#include "fusion/filters/config.hpp"
+#include "fusion/filters/noise.hpp"
 #include "fusion/types.hpp"
 
 namespace otsimu::detail {
+
+// What every filter derives from its configuration at construction (each filter's Setup extends it).
+struct FilterSetup {
+  FilterConfig config;
+  FusionCalibration calib;
+  Mat3 R_MI2;  // IMU2 to marker, from calib.q_MI2
+  Mat3 R_ots;  // the OTS orientation covariance of config.noise [rad^2]
+  double gyro_psd = 0.0, gyro_rate_psd = 0.0, bias_psd = 0.0, scale_psd = 0.0, accel_psd = 0.0;
+};
+
+// Validates the configuration (std::invalid_argument) and derives the shared part.
+inline FilterSetup filter_setup(const FilterConfig& config, const FusionCalibration& calibration) {
+  config.validate();
+  FilterSetup s;
+  s.config = config;
+  s.calib = calibration;
+  s.R_MI2 = calibration.q_MI2.normalized().toRotationMatrix();
+  s.R_ots = ots_orientation_covariance(config.noise);
+  const ContinuousNoise c = continuous_noise(config.noise);
+  s.gyro_psd = c.gyro_white_psd;
+  s.gyro_rate_psd = c.gyro_rate_psd;
+  s.bias_psd = c.gyro_bias_psd;
+  s.scale_psd = c.gyro_scale_psd;
+  s.accel_psd = c.accel_white_psd;
+  return s;
+}
 
 // Rejects a timestamp equal to (duplicate) or older than (out of order) the last accepted one of
 // the same stream, and counts it; never fatal.

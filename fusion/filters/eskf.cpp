@@ -29,19 +29,9 @@ auto small_product(const A& a, const B& b) {
 template <int N>
 typename EskfFilterT<N>::Setup EskfFilterT<N>::make_setup(const FilterConfig& config,
                                                           const FusionCalibration& calibration) {
-  config.validate();
   Setup s;
-  s.config = config;
-  s.calib = calibration;
-  s.R_MI2 = calibration.q_MI2.normalized().toRotationMatrix();
+  static_cast<detail::FilterSetup&>(s) = detail::filter_setup(config, calibration);
   s.R_OI1 = calibration.q_OI1.normalized().toRotationMatrix();
-  s.R_ots = ots_orientation_covariance(config.noise);
-  const ContinuousNoise c = continuous_noise(config.noise);
-  s.gyro_psd = c.gyro_white_psd;
-  s.gyro_rate_psd = c.gyro_rate_psd;
-  s.bias_psd = c.gyro_bias_psd;
-  s.scale_psd = c.gyro_scale_psd;
-  s.accel_psd = c.accel_white_psd;
   s.gate = chi2_quantile(config.eskf.gate_probability, 3);
   s.tilt_gate = s.gate;
   s.robust_nis = config.eskf.robust_probability > 0.0 ? chi2_quantile(config.eskf.robust_probability, 3) : 0.0;

@@ -106,12 +106,8 @@ class EskfFilterT final : public Filter {
   void check_health(int i);
 
   // What the filter is, fixed at construction: its configuration and what derives from it.
-  struct Setup {
-    FilterConfig config;
-    FusionCalibration calib;
-    Mat3 R_MI2, R_OI1;
-    Mat3 R_ots;
-    double gyro_psd, gyro_rate_psd, bias_psd, scale_psd, accel_psd;
+  struct Setup : detail::FilterSetup {
+    Mat3 R_OI1;
     double gate, tilt_gate;
     double robust_nis = 0.0;  // EskfOptions::robust_probability as a chi2(3) point; 0: off
     int capacity, pending_capacity;

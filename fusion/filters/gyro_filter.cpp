@@ -4,22 +4,8 @@
 
 namespace otsimu {
 
-GyroFilter::Setup GyroFilter::make_setup(const FilterConfig& config, const FusionCalibration& calibration) {
-  config.validate();
-  Setup s;
-  s.config = config;
-  s.calib = calibration;
-  s.R_MI2 = calibration.q_MI2.normalized().toRotationMatrix();
-  s.R_ots = ots_orientation_covariance(config.noise);
-  const ContinuousNoise c = continuous_noise(config.noise);
-  s.gyro_psd = c.gyro_white_psd;
-  s.gyro_rate_psd = c.gyro_rate_psd;
-  s.bias_psd = c.gyro_bias_psd;
-  return s;
-}
-
 GyroFilter::GyroFilter(const FilterConfig& config, const FusionCalibration& calibration)
-    : setup_(make_setup(config, calibration)) {
+    : setup_(detail::filter_setup(config, calibration)) {
   reset();
 }
 

@@ -34,13 +34,7 @@ class GyroFilter final : public Filter {
 
  private:
   // What the filter is, fixed at construction: its configuration and what derives from it.
-  struct Setup {
-    FilterConfig config;
-    FusionCalibration calib;
-    Mat3 R_MI2, R_ots;
-    double gyro_psd, gyro_rate_psd, bias_psd;
-  };
-  static Setup make_setup(const FilterConfig& config, const FusionCalibration& calibration);
+  using Setup = detail::FilterSetup;
 
   // What a run changes; reset() starts a fresh one.
   struct Run {

@@ -9,16 +9,9 @@
 namespace otsimu {
 
 PaperFilter::Setup PaperFilter::make_setup(const FilterConfig& config, const FusionCalibration& calibration) {
-  config.validate();
   Setup s;
-  s.config = config;
-  s.calib = calibration;
-  s.R_MI2 = calibration.q_MI2.normalized().toRotationMatrix();
-  s.R_ots = ots_orientation_covariance(config.noise);
+  static_cast<detail::FilterSetup&>(s) = detail::filter_setup(config, calibration);
   s.ots_var = s.R_ots.trace() / 3.0;
-  const ContinuousNoise c = continuous_noise(config.noise);
-  s.gyro_psd = c.gyro_white_psd;
-  s.bias_psd = c.gyro_bias_psd;
   s.pitch_limit_rad = config.paper.pitch_limit_deg * kRadPerDeg;
   return s;
 }

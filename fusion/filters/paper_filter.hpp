@@ -91,13 +91,8 @@ class PaperFilter final : public Filter {
   void check_health();
 
   // What the filter is, fixed at construction: its configuration and what derives from it.
-  struct Setup {
-    FilterConfig config;
-    FusionCalibration calib;
-    Mat3 R_MI2;
-    Mat3 R_ots;
+  struct Setup : detail::FilterSetup {
     double ots_var;  // mean per-axis OTS variance: the least squares' noise level [rad^2]
-    double gyro_psd, bias_psd;
     double pitch_limit_rad;
   };
   static Setup make_setup(const FilterConfig& config, const FusionCalibration& calibration);
