@@ -36,6 +36,8 @@ set_target_properties(otsimu_mujoco PROPERTIES EXPORT_NAME mujoco)
 find_package(yaml-cpp REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
+# JSON (bench/io/json.hpp: ordered_json), header only.
+find_package(nlohmann_json 3.11 REQUIRED)
 # HDF5 recordings (bench/io/hdf5_recording.cpp) through the C API. FindHDF5 test-compiles a C
 # program, so C is enabled, though the project compiles no C. hdf5::hdf5 is visible to bench
 # (which links it privately) and to the tests (which write small HDF5 files).

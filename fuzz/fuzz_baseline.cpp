@@ -13,14 +13,14 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace otsimu;
-  static const Json current = Json::load_file(OTSIMU_SOURCE_DIR "/bench/baselines/paper.json");
+  static const Json current = load_json_file(OTSIMU_SOURCE_DIR "/bench/baselines/paper.json");
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n;
-    for (const Json& s : current.at("scenarios").elements()) n.push_back(s.at("name").as_string());
+    for (const Json& s : current.at("scenarios")) n.push_back(s.at("name").get<std::string>());
     return n;
   }();
   try {
-    const Json baseline = Json::parse(fuzz::as_text(data, size), "baseline.json");
+    const Json baseline = parse_json(fuzz::as_text(data, size), "baseline.json");
     bench::check_baseline_usable(baseline, "baseline.json", names);
     std::size_t compared = 0;
     const std::vector<bench::CheckFailure> fails = bench::check_against(current, baseline, 0.05, compared);

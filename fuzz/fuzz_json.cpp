@@ -1,6 +1,6 @@
-// The JSON reader (bench/io/json.hpp: Json::parse) of summary.json, calibration.json and baselines.
+// The JSON reader (bench/io/json.hpp: parse_json) of summary.json, calibration.json and baselines.
 // Documented errors: otsimu::JsonParseError only. Contract checked: what parses writes back
-// (pretty and compact) to text that parses to an equal value.
+// (json_pretty and json_compact) to text that parses to an equal value.
 #include "bench/io/json.hpp"
 #include "fuzz/fuzz_common.hpp"
 
@@ -8,20 +8,26 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace otsimu;
   Json j;
   try {
-    j = Json::parse(fuzz::as_text(data, size), "input.json");
+    j = parse_json(fuzz::as_text(data, size), "input.json");
   } catch (const JsonParseError&) {
     return 0;
   }
-  for (int indent : {0, 2}) {
-    const std::string text = j.dump(indent);
+  for (const bool pretty : {false, true}) {
+    std::string text;
+    try {
+      text = pretty ? json_pretty(j) : json_compact(j);
+    } catch (const JsonWriteError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      fuzz::finding("a parsed document that cannot be written");
+    }
     Json back;
     try {
-      back = Json::parse(text, "dump");
+      back = parse_json(text, "dump");
     } catch (const JsonParseError& e) {
       std::fprintf(stderr, "%s\n", e.what());
-      fuzz::finding("Json::dump wrote text Json::parse rejects");
+      fuzz::finding("json_pretty / json_compact wrote text parse_json rejects");
     }
-    if (!(back == j)) fuzz::finding("Json::parse(dump(x)) != x");
+    if (!(back == j)) fuzz::finding("parse_json(text(x)) != x");
   }
   return 0;
 }

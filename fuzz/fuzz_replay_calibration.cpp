@@ -16,7 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       fuzz::finding("a calibration quaternion that is not unit");
     if (!c.fusion.accel_bias_I1.allFinite() || !c.fusion.accel_bias_I2.allFinite() || !c.fusion.p_MT_M.allFinite())
       fuzz::finding("a calibration vector that is not finite");
-    (void)bench::replay_calibration_keys(c.fusion).dump();
+    (void)json_compact(bench::replay_calibration_keys(c.fusion));
   } catch (const ConfigError&) {
   }
   try {

@@ -180,9 +180,9 @@ int run_allan(const Args& args) {
       adev.push_back(p.adev);
       rel.push_back(p.rel_error);
     }
-    x["tau_s"] = Json::array_of(tau);
-    x["adev"] = Json::array_of(adev);
-    x["rel_error"] = Json::array_of(rel);
+    x["tau_s"] = Json(tau);
+    x["adev"] = Json(adev);
+    x["rel_error"] = Json(rel);
     cj[c.name] = x;
   }
   j["channels"] = cj;
@@ -214,7 +214,7 @@ int run_allan(const Args& args) {
   y << "rostopic: " << args.get("rostopic") << "\n";
   y << "update_rate: " << rate_hz << "\n";
   j["kalibr"] = kj;
-  write_text_file(out.file("allan.json"), j.dump() + "\n");
+  write_text_file(out.file("allan.json"), json_pretty(j) + "\n");
   write_text_file(out.file("imu.yaml"), y.str());
 
   // The figure: a panel per sensor, the curves and the fitted lines.

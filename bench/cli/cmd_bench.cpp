@@ -53,7 +53,7 @@ int run_bench(const Args& args) {
   for (const auto& f : files) all.push_back(bench::load_scenario(f));
   std::optional<Json> baseline;
   if (args.has("check")) {
-    baseline = Json::load_file(args.get("check"));
+    baseline = load_json_file(args.get("check"));
     std::vector<std::string> names;
     for (const auto& variants : all) names.push_back(variants.front().name);
     bench::check_baseline_usable(*baseline, args.get("check"), names);
@@ -138,7 +138,7 @@ int run_bench(const Args& args) {
   summary["runs"] = total_runs;
   summary["wall_s"] = total_wall;
   summary["runs_per_s"] = total_wall > 0 ? static_cast<double>(total_runs) / total_wall : 0.0;
-  write_text_file(out.file("summary.json"), summary.dump() + "\n");
+  write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all_tracking));
   std::filesystem::remove(out.file("plots/.keep"));
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped

@@ -17,8 +17,8 @@
 namespace otsimu::cli {
 namespace {
 
-Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
-Json quat_json(const Quat& q) { return Json::array_of(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
+Json vec_json(const Vec3& v) { return Json(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json quat_json(const Quat& q) { return Json(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
 
 int calibrate_recording(const Args& args) {
   const std::string accel_file = args.get("accel");
@@ -96,7 +96,7 @@ int calibrate_recording(const Args& args) {
                   gb.bias.z(), gb.std_error.x(), gb.std_error.y(), gb.std_error.z());
     os << buf;
   }
-  write_text_file(out.file("calibration.json"), j.dump() + "\n");
+  write_text_file(out.file("calibration.json"), json_pretty(j) + "\n");
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
   std::cout << os.str();
@@ -133,7 +133,7 @@ int calibrate_scenario(const Args& args) {
   }
   j["estimate"] = est;
   j["run"] = run;
-  write_text_file(out.file("calibration.json"), j.dump() + "\n");
+  write_text_file(out.file("calibration.json"), json_pretty(j) + "\n");
   bench::plot_calibration(r, out.file("figure4.png"));
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();

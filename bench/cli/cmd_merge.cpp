@@ -11,12 +11,12 @@ namespace {
 
 std::string shard_name(const bench::Part& p) {
   const Json& s = p.header.at("shard");
-  return std::to_string(s.at("index").as_int()) + "/" + std::to_string(s.at("count").as_int());
+  return std::to_string(s.at("index").get<std::int64_t>()) + "/" + std::to_string(s.at("count").get<std::int64_t>());
 }
 
 std::vector<std::string> strings(const Json& a) {
   std::vector<std::string> v;
-  for (const Json& e : a.elements()) v.push_back(e.as_string());
+  for (const Json& e : a) v.push_back(e.get<std::string>());
   return v;
 }
 
@@ -25,17 +25,17 @@ std::string foreign(const bench::Part& a, const bench::Part& b) {
   const Json& ha = a.header;
   const Json& hb = b.header;
   if (!(ha.at("program") == hb.at("program")))
-    return "was written by a different program (" + hb.at("program").as_string() + ", not " +
-           ha.at("program").as_string() + ")";
+    return "was written by a different program (" + hb.at("program").get<std::string>() + ", not " +
+           ha.at("program").get<std::string>() + ")";
   if (!(ha.at("command") == hb.at("command")) || !(ha.at("grid") == hb.at("grid")) ||
       !(ha.at("labels") == hb.at("labels")))
-    return "is from a different scenario or grid (" + hb.at("command").as_string() + " of " + hb.at("files").dump(0) +
-           ", grid " + hb.at("grid").dump(0) + ")";
-  if (!(ha.at("seeds") == hb.at("seeds"))) return "was run with a different seed (" + hb.at("seeds").dump(0) + ")";
+    return "is from a different scenario or grid (" + hb.at("command").get<std::string>() + " of " + json_compact(hb.at("files")) +
+           ", grid " + json_compact(hb.at("grid")) + ")";
+  if (!(ha.at("seeds") == hb.at("seeds"))) return "was run with a different seed (" + json_compact(hb.at("seeds")) + ")";
   if (!(ha.at("files") == hb.at("files")))
-    return "is from different scenario files (" + hb.at("files").dump(0) + ")";
+    return "is from different scenario files (" + json_compact(hb.at("files")) + ")";
   if (!(ha.at("runs_override") == hb.at("runs_override")) || !(ha.at("fingerprint") == hb.at("fingerprint")))
-    return "is from different scenario settings or run counts (fingerprint " + hb.at("fingerprint").as_string() + ")";
+    return "is from different scenario settings or run counts (fingerprint " + hb.at("fingerprint").get<std::string>() + ")";
   if (!(ha.at("shard").at("count") == hb.at("shard").at("count")))
     return "is shard " + shard_name(b) + ", of a different split than " + shard_name(a);
   return "";
@@ -64,8 +64,8 @@ int run_merge(const Args& args) {
   for (const std::string& p : args.get_all("PART")) parts.push_back(bench::read_part(p));
   const bench::Part& first = parts.front();
   const std::string me = bench::program_identity();
-  if (first.header.at("program").as_string() != me)
-    throw std::invalid_argument(first.path.string() + ": written by " + first.header.at("program").as_string() +
+  if (first.header.at("program").get<std::string>() != me)
+    throw std::invalid_argument(first.path.string() + ": written by " + first.header.at("program").get<std::string>() +
                                 ", and this is " + me + "; merge with the program that computed the parts");
   for (const bench::Part& p : parts) {
     const std::string why = foreign(first, p);
@@ -73,10 +73,10 @@ int run_merge(const Args& args) {
       throw std::invalid_argument("foreign part: " + p.path.string() + " " + why + " (compared with " +
                                   first.path.string() + ")");
   }
-  const int count = static_cast<int>(first.header.at("shard").at("count").as_int());
+  const int count = static_cast<int>(first.header.at("shard").at("count").get<std::int64_t>());
   std::map<int, const bench::Part*> by_index;
   for (const bench::Part& p : parts) {
-    const int i = static_cast<int>(p.header.at("shard").at("index").as_int());
+    const int i = static_cast<int>(p.header.at("shard").at("index").get<std::int64_t>());
     auto [it, fresh] = by_index.emplace(i, &p);
     if (!fresh)
       throw std::invalid_argument("duplicate part: " + it->second->path.string() + " and " + p.path.string() +
@@ -88,17 +88,17 @@ int run_merge(const Args& args) {
   if (!missing.empty()) throw std::invalid_argument("missing part(s): shard " + missing + " of " + std::to_string(count));
 
   // Reload the job from the recorded files; the settings must still be those the parts ran.
-  Job job = load_job(first.header.at("command").as_string(), strings(first.header.at("files")),
+  Job job = load_job(first.header.at("command").get<std::string>(), strings(first.header.at("files")),
                      [&] {
                        std::vector<bench::GridArg> grid;
-                       for (const Json& g : first.header.at("grid").elements())
-                         grid.push_back({g.at("key").as_string(), strings(g.at("values"))});
+                       for (const Json& g : first.header.at("grid"))
+                         grid.push_back({g.at("key").get<std::string>(), strings(g.at("values"))});
                        return grid;
                      }(),
-                     static_cast<int>(first.header.at("runs_override").as_int()),
+                     static_cast<int>(first.header.at("runs_override").get<std::int64_t>()),
                      strings(first.header.at("files_absolute")));
-  if (bench::job_fingerprint(job.flat, job.runs) != first.header.at("fingerprint").as_string())
-    throw std::invalid_argument("the scenario files " + first.header.at("files").dump(0) +
+  if (bench::job_fingerprint(job.flat, job.runs) != first.header.at("fingerprint").get<std::string>())
+    throw std::invalid_argument("the scenario files " + json_compact(first.header.at("files")) +
                                 " changed since the parts were computed (their settings no longer match)");
 
   // Every (variant, run) exactly once, in shard order (contiguous), then by run.
@@ -139,7 +139,7 @@ int run_merge(const Args& args) {
   o.plots = !args.flag("no-plots");
   o.consistency = args.flag("consistency");
   o.quiet = args.flag("quiet");
-  o.threads = static_cast<int>(first.header.at("threads").as_int());
+  o.threads = static_cast<int>(first.header.at("threads").get<std::int64_t>());
   write_job_outputs(job, std::move(results), args.get("out"), o);
   return kExitOk;
 }

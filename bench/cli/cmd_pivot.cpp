@@ -14,7 +14,7 @@
 namespace otsimu::cli {
 namespace {
 
-Json mm_json(const Vec3& v_m) { return Json::array_of(std::vector<double>{v_m.x() * 1e3, v_m.y() * 1e3, v_m.z() * 1e3}); }
+Json mm_json(const Vec3& v_m) { return Json(std::vector<double>{v_m.x() * 1e3, v_m.y() * 1e3, v_m.z() * 1e3}); }
 
 std::string mm_text(const Vec3& v_m, int prec = 3) {
   char buf[128];
@@ -99,13 +99,13 @@ int run_pivot(const Args& args) {
     j["pivot_point_sigma_mm"] = mm_json(r.sigma_p_OP_O);
     j["rms_residual_mm"] = r.rms_residual_m * 1e3;
     j["max_residual_mm"] = r.max_residual_m * 1e3;
-    j["rotation_spread_deg"] = Json::array_of(std::vector<double>{r.rotation_spread_singular_values[0] * kDegPerRad,
+    j["rotation_spread_deg"] = Json(std::vector<double>{r.rotation_spread_singular_values[0] * kDegPerRad,
                                                                   r.rotation_spread_singular_values[1] * kDegPerRad,
                                                                   r.rotation_spread_singular_values[2] * kDegPerRad});
     j["max_angle_from_mean_deg"] = r.max_angle_from_mean_rad * kDegPerRad;
     j["rank"] = r.rank;
     j["rotation_spread_too_small"] = r.rotation_spread_too_small;
-    write_text_file(out.file("pivot.json"), j.dump() + "\n");
+    write_text_file(out.file("pivot.json"), json_pretty(j) + "\n");
     // The same figures as YAML; `otsimu replay --tip pivot.yaml` reads tip_offset_mm.
     std::ostringstream y;
     y.precision(9);

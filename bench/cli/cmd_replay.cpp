@@ -398,7 +398,7 @@ int run_replay(const Args& args) {
   if (!rec.truth && !set.ots_rate_hz) vj.erase("rms_visible_raw_ots_deg");  // the OTS against itself
   vj["calibration"] = rj.at("calibration");
   Json health_json = Json::object();
-  for (const auto& [name, lines] : bench::health_warnings(result.variant)) health_json[name] = Json::array_of(lines);
+  for (const auto& [name, lines] : bench::health_warnings(result.variant)) health_json[name] = Json(lines);
   vj["health_warnings"] = health_json;
   Json variants = Json::array();
   variants.push_back(vj);
@@ -406,7 +406,7 @@ int run_replay(const Args& args) {
   Json scenarios = Json::array();
   scenarios.push_back(sj);
   summary["scenarios"] = scenarios;
-  write_text_file(out.file("summary.json"), summary.dump() + "\n");
+  write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
   std::vector<bench::TrackingVariantResult> all{result.variant};
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all));
   if (!args.flag("no-plots")) {

@@ -17,8 +17,8 @@ namespace {
 std::string replay_calibration_yaml(const bench::Scenario& s, std::uint64_t run, const FusionCalibration& c) {
   Json y = Json::object();
   y["rest_s"] = s.rest_s;
-  const Json keys = bench::replay_calibration_keys(c);  // kept alive: members() refers into it
-  for (const auto& [key, value] : keys.members()) y[key] = value;
+  const Json keys = bench::replay_calibration_keys(c);  // kept alive: items() refers into it
+  for (const auto& [key, value] : keys.items()) y[key] = value;
   y["q_OI1_fully_observable"] = c.q_OI1_known;
   y["instrument_length_mm"] = s.instrument_length_mm;
   // JSON is YAML; the comment says what the file is.
@@ -26,7 +26,7 @@ std::string replay_calibration_yaml(const bench::Scenario& s, std::uint64_t run,
          s.file.string() + " [" + s.label + "]\n# (" +
          (s.calibration.source == bench::CalibrationSpec::Source::kEstimated ? "estimated from the run's static poses"
                                                                             : "from the truth") +
-         "), for `otsimu replay --calibration`.\n" + y.dump() + "\n";
+         "), for `otsimu replay --calibration`.\n" + json_pretty(y) + "\n";
 }
 
 }  // namespace

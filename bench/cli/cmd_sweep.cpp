@@ -161,7 +161,7 @@ void write_job_outputs(const Job& job, std::vector<bench::TrackingVariantResult>
   summary["runs"] = total_runs;
   summary["wall_s"] = total_wall;
   summary["runs_per_s"] = total_wall > 0 ? static_cast<double>(total_runs) / total_wall : 0.0;
-  write_text_file(out.file("summary.json"), summary.dump() + "\n");
+  write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all_tracking));
   std::filesystem::remove(out.file("plots/.keep"));
   out.commit();

@@ -75,7 +75,7 @@ Json variant_json(const bench::VariantScore& v, bool full) {
   nees["theta_at_occlusion_end"] = v.nees_theta_end;
   nees["bias_at_occlusion_start"] = v.nees_bias_start;
   nees["dof"] = 3;
-  nees["band95"] = Json::array_of(std::vector<double>{v.nees_band.lower, v.nees_band.upper});
+  nees["band95"] = Json(std::vector<double>{v.nees_band.lower, v.nees_band.upper});
   j["nees"] = nees;
   Json nis = Json::object();
   nis["mean"] = v.nis_mean;
@@ -219,7 +219,7 @@ int run_tune(const Args& args) {
     y << "# use: `include: tuned.yaml` in a scenario; applies to every `" << o.filter << "` in its filters\n";
     y << "tuning:\n  " << o.filter << ":\n";
     const Json t = tuning_json(space, best.tuning);
-    for (const auto& [k, v] : t.members()) y << "    " << k << ": " << json_number(v.as_double()) << "\n";
+    for (const auto& [k, v] : t.items()) y << "    " << k << ": " << json_number(v.get<double>()) << "\n";
     write_text_file(out.file("tuned.yaml"), y.str());
   }
   // tune.json: settings, start / tuned / formula per variant, held out, every evaluation.
@@ -230,7 +230,7 @@ int run_tune(const Args& args) {
     j["objective"] = bench::objective_name(o.objective);
     j["parameters"] = Json::array();
     for (const auto& k : space.keys) j["parameters"].push_back(k);
-    j["log_bounds"] = Json::array_of(std::vector<double>{space.lower_log, space.upper_log});
+    j["log_bounds"] = Json(std::vector<double>{space.lower_log, space.upper_log});
     j["runs_per_variant"] = problem.runs();
     j["budget"] = o.budget;
     j["seed"] = o.seed;
@@ -270,7 +270,7 @@ int run_tune(const Args& args) {
     j["restarts"] = r.restarts;
     j["physics_s"] = problem.physics_s();
     j["wall_s"] = r.wall_s;
-    write_text_file(out.file("tune.json"), j.dump() + "\n");
+    write_text_file(out.file("tune.json"), json_pretty(j) + "\n");
   }
   // tune.png: every evaluation's objective and the best so far, against the evaluation index.
   if (!args.flag("no-plots")) {
@@ -304,7 +304,7 @@ int run_tune(const Args& args) {
   t << pad("parameter", 24) << lpad("start", 12) << lpad("tuned", 12) << "\n";
   const Json ts = tuning_json(space, start.tuning), tb = tuning_json(space, best.tuning);
   for (const auto& k : space.keys)
-    t << pad(k, 24) << lpad(fmt(ts.at(k).as_double()), 12) << lpad(fmt(tb.at(k).as_double()), 12) << "\n";
+    t << pad(k, 24) << lpad(fmt(ts.at(k).get<double>()), 12) << lpad(fmt(tb.at(k).get<double>()), 12) << "\n";
   t << "\n" << pad("variant", 34) << pad("role", 10) << lpad("start", 10) << lpad("tuned", 10) << lpad("formula", 10)
     << "   NEES tuned (start/end/bias)  band\n";
   auto rows = [&](const bench::CandidateScore& a, const bench::CandidateScore& b, const bench::CandidateScore& c,

@@ -137,11 +137,11 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
     Json k = Json::object();
     k["calibration"] = s.effective.at("calibration");
     k["ots"] = s.effective.at("ots");
-    key = k.dump(0);
+    key = json_compact(k);
     // The session's readings also depend on the IMUs and the seed (the run index is the cache's).
     k["imu"] = s.effective.at("imu");
     k["seed"] = s.seed;
-    readings_key = k.dump(0);
+    readings_key = json_compact(k);
   }
   if (need_calibration && previous && previous->calibration && previous->calibration_key == key) {
     setup.calibration = previous->calibration;

@@ -218,7 +218,7 @@ std::string job_fingerprint(const std::vector<const Scenario*>& variants, const 
   for (std::size_t v = 0; v < variants.size(); ++v) {
     const Scenario& s = *variants[v];
     h = fnv1a(s.name + "\n" + s.label + "\n" + std::to_string(s.seed) + "\n" + std::to_string(runs[v]) + "\n" +
-                  s.effective.dump(0) + "\n" + s.swept.dump(0) + "\n",
+                  json_compact(s.effective) + "\n" + json_compact(s.swept) + "\n",
               h);
   }
   return hex(h);
@@ -237,8 +237,8 @@ void write_part(const std::filesystem::path& file, Json header, const std::vecto
     j["physics_s"] = r.physics_s;
     j["wall_s"] = r.mc.wall_s;
     std::vector<double> cov(r.ots_cov_theta_O.data(), r.ots_cov_theta_O.data() + 9);
-    j["ots_cov_theta_O"] = Json::array_of(cov);
-    j["stage_axis_O"] = Json::array_of(std::vector<double>{r.stage_axis_O[0], r.stage_axis_O[1], r.stage_axis_O[2]});
+    j["ots_cov_theta_O"] = Json(cov);
+    j["stage_axis_O"] = Json(std::vector<double>{r.stage_axis_O[0], r.stage_axis_O[1], r.stage_axis_O[2]});
     vj.push_back(j);
     w.put(static_cast<std::uint64_t>(pv.variant));
     w.put(static_cast<std::uint64_t>(r.mc.runs.size()));
@@ -248,7 +248,7 @@ void write_part(const std::filesystem::path& file, Json header, const std::vecto
     }
   }
   header["variants"] = vj;
-  const std::string text = header.dump(0);
+  const std::string text = json_compact(header);
   std::string out(kMagic);
   out += std::to_string(text.size()) + "\n" + text;
   out += w.str();
@@ -272,27 +272,33 @@ Part read_part(const std::filesystem::path& path) {
   if (res.ec != std::errc() || nl + 1 + len > data.size()) throw std::invalid_argument(file.string() + ": truncated part file");
   Part p;
   p.path = file;
-  p.header = Json::parse(std::string_view(data).substr(nl + 1, len), file.string());
+  p.header = parse_json(std::string_view(data).substr(nl + 1, len), file.string());
   Reader rd(std::string_view(data).substr(nl + 1 + len), file.string());
-  const Json& vj = p.header.at("variants");
-  for (const Json& j : vj.elements()) {
-    PartVariant pv;
-    pv.variant = static_cast<std::size_t>(rd.get<std::uint64_t>());
-    if (pv.variant != j.at("variant").as_uint()) rd.fail();
-    const auto n = rd.get<std::uint64_t>();
-    TrackingVariantResult& r = pv.result;
-    for (std::uint64_t k = 0; k < n; ++k) {
-      r.mc.runs.push_back(get_run(rd));
-      r.mc.traces.push_back(get_traces(rd));
+  try {
+    const Json& vj = p.header.at("variants");
+    if (!vj.is_array()) throw std::invalid_argument(file.string() + ": bad part header: \"variants\" is not an array");
+    for (const Json& j : vj) {
+      PartVariant pv;
+      pv.variant = static_cast<std::size_t>(rd.get<std::uint64_t>());
+      if (pv.variant != j.at("variant").get<std::uint64_t>()) rd.fail();
+      const auto n = rd.get<std::uint64_t>();
+      TrackingVariantResult& r = pv.result;
+      for (std::uint64_t k = 0; k < n; ++k) {
+        r.mc.runs.push_back(get_run(rd));
+        r.mc.traces.push_back(get_traces(rd));
+      }
+      r.floor_deg_s = j.at("floor_deg_s").get<double>();
+      r.physics_s = j.at("physics_s").get<double>();
+      r.mc.wall_s = j.at("wall_s").get<double>();
+      const Json& cov = j.at("ots_cov_theta_O");
+      for (int i = 0; i < 9; ++i) r.ots_cov_theta_O.data()[i] = cov.at(static_cast<std::size_t>(i)).get<double>();
+      const Json& ax = j.at("stage_axis_O");
+      for (int i = 0; i < 3; ++i) r.stage_axis_O[i] = ax.at(static_cast<std::size_t>(i)).get<double>();
+      p.variants.push_back(std::move(pv));
     }
-    r.floor_deg_s = j.at("floor_deg_s").as_double();
-    r.physics_s = j.at("physics_s").as_double();
-    r.mc.wall_s = j.at("wall_s").as_double();
-    const Json& cov = j.at("ots_cov_theta_O");
-    for (int i = 0; i < 9; ++i) r.ots_cov_theta_O.data()[i] = cov[static_cast<std::size_t>(i)].as_double();
-    const Json& ax = j.at("stage_axis_O");
-    for (int i = 0; i < 3; ++i) r.stage_axis_O[i] = ax[static_cast<std::size_t>(i)].as_double();
-    p.variants.push_back(std::move(pv));
+  } catch (const Json::exception& e) {
+    // A header that parses but lacks a key or has one of another type.
+    throw std::invalid_argument(file.string() + ": bad part header: " + e.what());
   }
   if (!rd.done()) rd.fail();
   return p;

@@ -5,7 +5,7 @@
 //
 //   install_interrupt_handlers();              // once, in main()
 //   OutputDir out(args.get("out"));            // throws OutputError if the place is unwritable
-//   write_text_file(out.file("summary.json"), json.dump());
+//   write_text_file(out.file("summary.json"), json_pretty(json) + "\n");
 //   plot.save_png(out.file("plots/error.png"));  // subfolders are created in the staging area
 //   for (...) { if (interrupted()) throw ...; }
 //   out.commit();                              // replaces those files in --out, keeps the others

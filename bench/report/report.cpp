@@ -69,7 +69,7 @@ Json tracking_variant_json(const TrackingVariantResult& v) {
   j["label"] = s.label;
   j["swept"] = s.swept;
   j["runs"] = mc.runs.size();
-  j["occlusion_window_s"] = Json::array_of(std::vector<double>{s.occlusion_start_s() - s.rest_s, s.occlusion_end_s() - s.rest_s});
+  j["occlusion_window_s"] = Json(std::vector<double>{s.occlusion_start_s() - s.rest_s, s.occlusion_end_s() - s.rest_s});
   j["accumulated_s"] = s.occlusion.accumulate_s;
   j["estimation_floor_deg_s"] = v.floor_deg_s;
   if (auto p = s.paper_value()) j["paper_divergence_rate_deg_s"] = *p;
@@ -97,14 +97,14 @@ Json tracking_variant_json(const TrackingVariantResult& v) {
     f["tip_error_mm"] = stats_json(metrics::summarise(collect(mc, fi, [](const FilterRunMetrics& m) { return m.tip_error_mm; })), false);
     f["end_error_deg"] = stats_json(metrics::summarise(collect(mc, fi, [](const FilterRunMetrics& m) { return m.end_error_deg; })), false);
     f["rms_visible_deg"] = metrics::summarise(collect(mc, fi, [](const FilterRunMetrics& m) { return m.rms_visible_deg * m.rms_visible_deg; })).mean;
-    f["rms_visible_deg"] = std::sqrt(f["rms_visible_deg"].as_double());
+    f["rms_visible_deg"] = std::sqrt(f["rms_visible_deg"].get<double>());
     Json nees = Json::object();
     const auto band = metrics::chi_square_mean_band(3, std::max<std::size_t>(n, 1));
     nees["theta_at_occlusion_start"] = metrics::summarise(collect(mc, fi, [](const FilterRunMetrics& m) { return m.nees_theta_start; })).mean;
     nees["theta_at_occlusion_end"] = metrics::summarise(collect(mc, fi, [](const FilterRunMetrics& m) { return m.nees_theta_end; })).mean;
     nees["bias_at_occlusion_start"] = metrics::summarise(collect(mc, fi, [](const FilterRunMetrics& m) { return m.nees_bias_start; })).mean;
     nees["dof"] = 3;
-    nees["band95"] = Json::array_of(std::vector<double>{band.lower, band.upper});
+    nees["band95"] = Json(std::vector<double>{band.lower, band.upper});
     f["nees"] = nees;
     Json nis = Json::object();
     double nis_sum = 0;
@@ -130,7 +130,7 @@ Json tracking_variant_json(const TrackingVariantResult& v) {
     nis["updates"] = nis_count;
     if (dof > 0 && nis_count > 0) {
       const auto b = metrics::chi_square_mean_band(dof, static_cast<std::size_t>(nis_count));
-      nis["band95"] = Json::array_of(std::vector<double>{b.lower, b.upper});
+      nis["band95"] = Json(std::vector<double>{b.lower, b.upper});
     }
     f["nis"] = nis;
     Json d = Json::object();
@@ -204,19 +204,19 @@ std::string tracking_table(const std::vector<TrackingVariantResult>& variants) {
     const Json j = tracking_variant_json(v);
     const Json& filters = j.at("filters");
     bool first = true;
-    for (const auto& [name, f] : filters.members()) {
+    for (const auto& [name, f] : filters.items()) {
       const Json& rate = f.at("divergence_rate_deg_s");
       const auto paper = v.scenario.paper_value();
       os << pad(first ? v.scenario.label : "", w[0]) << ' ' << pad(name, w[1]) << ' '
-         << lpad(fmt(rate.at("mean").as_double()), w[2]) << ' ' << lpad(fmt(rate.at("rms").as_double()), w[3]) << ' '
-         << lpad(fmt(rate.at("p95").as_double()), w[4]) << ' '
-         << lpad(fmt(f.at("predicted_divergence_rate_deg_s").as_double()), w[5]) << ' '
+         << lpad(fmt(rate.at("mean").get<double>()), w[2]) << ' ' << lpad(fmt(rate.at("rms").get<double>()), w[3]) << ' '
+         << lpad(fmt(rate.at("p95").get<double>()), w[4]) << ' '
+         << lpad(fmt(f.at("predicted_divergence_rate_deg_s").get<double>()), w[5]) << ' '
          << lpad(first ? fmt(v.floor_deg_s) : "", w[6]) << ' '
          << lpad(first && paper ? fmt(*paper) : "", w[7]) << ' '
-         << lpad(fmt(f.at("tip_error_mm").at("mean").as_double(), 3), w[8]) << ' '
-         << lpad(fmt(f.at("rms_visible_deg").as_double(), 3), w[9]) << ' '
-         << lpad(first ? fmt(j.at("rms_visible_raw_ots_deg").as_double(), 3) : "", w[10]) << ' '
-         << lpad(fmt(f.at("nees").at("theta_at_occlusion_end").as_double(), 2), w[11]) << "\n";
+         << lpad(fmt(f.at("tip_error_mm").at("mean").get<double>(), 3), w[8]) << ' '
+         << lpad(fmt(f.at("rms_visible_deg").get<double>(), 3), w[9]) << ' '
+         << lpad(first ? fmt(j.at("rms_visible_raw_ots_deg").get<double>(), 3) : "", w[10]) << ' '
+         << lpad(fmt(f.at("nees").at("theta_at_occlusion_end").get<double>(), 2), w[11]) << "\n";
       first = false;
     }
   }
@@ -275,15 +275,15 @@ void plot_tracking(const std::vector<TrackingVariantResult>& variants, const std
   }
   // Divergence against the swept key, when the variants sweep one number.
   if (variants.size() < 2 || variants.front().scenario.swept.size() != 1) return;
-  const std::string key = variants.front().scenario.swept.members().front().first;
+  const std::string key = variants.front().scenario.swept.begin().key();
   plot::Figure fig(1000, 650);
   const Scenario& s0 = variants.front().scenario;
   fig.title(s0.name + ": divergence rate against " + key);
   plot::Axes& ax = fig.axes();
   std::vector<double> xs;
   for (const auto& v : variants) {
-    const Json* x = v.scenario.swept.find(key);
-    xs.push_back(x && x->is_number() ? x->as_double() : std::nan(""));
+    const Json* x = json_find(v.scenario.swept, key);
+    xs.push_back(x && x->is_number() ? x->get<double>() : std::nan(""));
   }
   for (std::size_t fi = 0; fi < s0.filters.size(); ++fi) {
     std::vector<double> ys, lo, hi;
@@ -427,7 +427,7 @@ Json calibration_json(const CalibrationVariantResult& r) {
     t2[imu == 1 ? "imu1" : "imu2"] = k;
   }
   if (s.paper && s.paper->table == "2" && s.paper->values.size() == 2)
-    t2["paper"] = Json::array_of(s.paper->values);
+    t2["paper"] = Json(s.paper->values);
   j["table2"] = t2;
   Json t3 = Json::object();
   Vec3 mean = Vec3::Zero(), rms = Vec3::Zero();
@@ -442,8 +442,8 @@ Json calibration_json(const CalibrationVariantResult& r) {
     mean /= static_cast<double>(n);
     rms = (rms / static_cast<double>(n)).cwiseSqrt();
   }
-  t3["residual_mean_g0"] = Json::array_of(std::vector<double>{mean.x(), mean.y(), mean.z()});
-  t3["residual_rms_g0"] = Json::array_of(std::vector<double>{rms.x(), rms.y(), rms.z()});
+  t3["residual_mean_g0"] = Json(std::vector<double>{mean.x(), mean.y(), mean.z()});
+  t3["residual_rms_g0"] = Json(std::vector<double>{rms.x(), rms.y(), rms.z()});
   t3["q_MI2_error_deg"] = stats_json(stat([](const CalibrationOutcome& c) { return c.q_MI2_error_deg; }), false);
   t3["q_OI1_error_deg"] = stats_json(stat([](const CalibrationOutcome& c) { return c.q_OI1_error_deg; }), false);
   t3["poses_seen"] = stat([](const CalibrationOutcome& c) { return static_cast<double>(c.poses_seen); }).mean;
@@ -452,7 +452,7 @@ Json calibration_json(const CalibrationVariantResult& r) {
     t3["q_OI1_fully_observable"] = a.q_OI1_fully_observable();
     t3["OI1_observable_dof"] = a.OI1_observable_dof;
   }
-  if (s.paper && s.paper->table == "3") t3["paper"] = Json::array_of(s.paper->values);
+  if (s.paper && s.paper->table == "3") t3["paper"] = Json(s.paper->values);
   j["table3"] = t3;
   j["wall_s"] = r.wall_s;
   j["scenario"] = s.effective;
@@ -468,24 +468,24 @@ std::string calibration_table(const CalibrationVariantResult& r) {
   std::vector<double> p2 = s.paper && s.paper->table == "2" ? s.paper->values : std::vector<double>{};
   os << "Table 2  accelerometer RMS error |a| - g0 [g0]     before      after\n";
   for (const char* k : {"imu1", "imu2"})
-    os << "  otsimu " << k << "                               " << lpad(fmt(t2.at(k).at("rms_before_g0").as_double()), 8)
-       << "   " << lpad(fmt(t2.at(k).at("rms_after_g0").as_double()), 8) << "\n";
+    os << "  otsimu " << k << "                               " << lpad(fmt(t2.at(k).at("rms_before_g0").get<double>()), 8)
+       << "   " << lpad(fmt(t2.at(k).at("rms_after_g0").get<double>()), 8) << "\n";
   if (p2.size() == 2) os << "  paper                                     " << lpad(fmt(p2[0]), 8) << "   " << lpad(fmt(p2[1]), 8) << "\n";
   const Json& t3 = j.at("table3");
   std::vector<double> p3 = s.paper && s.paper->table == "3" ? s.paper->values : std::vector<double>{};
   os << "Table 3  gravity residual after alignment [g0]      x          y          z\n";
   auto row = [&](const std::string& name, const Json& a) {
     os << "  " << pad(name, 42);
-    for (std::size_t i = 0; i < 3; ++i) os << lpad(fmt(a[i].as_double()), 9) << "  ";
+    for (std::size_t i = 0; i < 3; ++i) os << lpad(fmt(a.at(i).get<double>()), 9) << "  ";
     os << "\n";
   };
   row("otsimu mean", t3.at("residual_mean_g0"));
-  if (p3.size() == 6) row("paper mean", Json::array_of(std::vector<double>{p3[0], p3[1], p3[2]}));
+  if (p3.size() == 6) row("paper mean", Json(std::vector<double>{p3[0], p3[1], p3[2]}));
   row("otsimu RMS", t3.at("residual_rms_g0"));
-  if (p3.size() == 6) row("paper RMS", Json::array_of(std::vector<double>{p3[3], p3[4], p3[5]}));
-  os << "  R_MI2 error " << fmt(t3.at("q_MI2_error_deg").at("mean").as_double(), 4) << " deg mean, R_OI1 error "
-     << fmt(t3.at("q_OI1_error_deg").at("mean").as_double(), 4) << " deg mean; marker seen in "
-     << fmt(t3.at("poses_seen").as_double(), 1) << " of " << s.calibration.poses << " poses\n";
+  if (p3.size() == 6) row("paper RMS", Json(std::vector<double>{p3[3], p3[4], p3[5]}));
+  os << "  R_MI2 error " << fmt(t3.at("q_MI2_error_deg").at("mean").get<double>(), 4) << " deg mean, R_OI1 error "
+     << fmt(t3.at("q_OI1_error_deg").at("mean").get<double>(), 4) << " deg mean; marker seen in "
+     << fmt(t3.at("poses_seen").get<double>(), 1) << " of " << s.calibration.poses << " poses\n";
   return os.str();
 }
 

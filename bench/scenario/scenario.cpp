@@ -98,16 +98,16 @@ class Rec {
   template <class T>
   void put(std::string_view key, const T& v) const {
     if constexpr (std::is_same_v<T, Vec3>) {
-      (*out_)[key] = Json::array_of(std::vector<double>{v[0], v[1], v[2]});
+      (*out_)[key] = Json(std::vector<double>{v[0], v[1], v[2]});
     } else if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<int>>) {
-      (*out_)[key] = Json::array_of(v);
+      (*out_)[key] = Json(v);
     } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
       Json a = Json::array();
       for (const auto& s : v) a.push_back(s);
       (*out_)[key] = a;
     } else if constexpr (std::is_same_v<T, std::vector<Vec3>>) {
       Json a = Json::array();
-      for (const auto& x : v) a.push_back(Json::array_of(std::vector<double>{x[0], x[1], x[2]}));
+      for (const auto& x : v) a.push_back(Json(std::vector<double>{x[0], x[1], x[2]}));
       (*out_)[key] = a;
     } else {
       (*out_)[key] = v;
@@ -238,7 +238,8 @@ void read_filters(const Rec& root, Scenario& s) {
       const ConfigNode& item = node->items()[i];
       const std::string path = root.reader().path_of("filters") + "[" + std::to_string(i) + "]";
       FilterSpec f;
-      Json* slot = &arr.push_back(Json::object());
+      arr.push_back(Json::object());
+      Json* slot = &arr.back();
       if (item.is_scalar()) {
         f.name = item.scalar();
         (*slot)["name"] = f.name;
@@ -276,7 +277,7 @@ void read_filters(const Rec& root, Scenario& s) {
     }
   }
   (void)kNames;
-  root.out()["filters"] = arr.size() ? arr : Json::array_of(std::vector<double>{});
+  root.out()["filters"] = arr.size() ? arr : Json(std::vector<double>{});
   if (!arr.size()) {
     Json names = Json::array();
     for (const auto& f : s.filters) names.push_back(f.name);
@@ -433,7 +434,7 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
       s.hand.path.emplace_back(t, x);
       Json o = Json::object();
       o["t_s"] = t;
-      o["position_m"] = Json::array_of(std::vector<double>{x[0], x[1], x[2]});
+      o["position_m"] = Json(std::vector<double>{x[0], x[1], x[2]});
       arr.push_back(o);
     }
     h.out()["path"] = arr;

@@ -29,7 +29,7 @@ std::vector<const ImuSample*> imu2_in(const sensors::SampleStream& s, TimeNs fro
 
 bool near_ratio(double r, double target) { return r > 0.8 * target && r < 1.25 * target; }
 
-Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json vec_json(const Vec3& v) { return Json(std::vector<double>{v.x(), v.y(), v.z()}); }
 
 }  // namespace
 
@@ -409,7 +409,7 @@ Json motion_calibration_json(const MotionCalibrationResult& r) {
     o["sigma_segments_ms"] = r.offset->sigma_segments_s * 1e3;
     std::vector<double> seg;
     for (double s : r.offset->segment_offsets_s) seg.push_back(s * 1e3);
-    o["segments_ms"] = Json::array_of(seg);
+    o["segments_ms"] = Json(seg);
     o["rms_residual_deg"] = r.offset->rms_residual_rad * kDegPerRad;
   }
   o["applied_ms"] = r.offset_applied_s * 1e3;
@@ -419,7 +419,7 @@ Json motion_calibration_json(const MotionCalibrationResult& r) {
   Json m = Json::object();
   if (r.map) {
     const calib::GyroMapEstimate& g = *r.map;
-    m["q_MI2_wxyz"] = Json::array_of(std::vector<double>{g.q_MI2.w(), g.q_MI2.x(), g.q_MI2.y(), g.q_MI2.z()});
+    m["q_MI2_wxyz"] = Json(std::vector<double>{g.q_MI2.w(), g.q_MI2.x(), g.q_MI2.y(), g.q_MI2.z()});
     m["rotation_sigma_deg"] = vec_json(g.rotation_sigma_rad * kDegPerRad);
     m["r_mi2_change_deg"] = r.r_mi2_change_deg;
     m["scale_error_percent"] = vec_json(g.scale_error() * 100);

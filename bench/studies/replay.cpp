@@ -72,7 +72,7 @@ Json report_json(const recording::ReadReport& r) {
     const auto kind = static_cast<recording::RowIssue>(k);
     Json i = Json::object();
     i["count"] = r.issue(kind).count;
-    i["first_lines"] = Json::array_of(r.issue(kind).first_lines);
+    i["first_lines"] = Json(r.issue(kind).first_lines);
     issues[std::string(recording::to_string(kind))] = i;
   }
   j["skipped"] = issues;
@@ -83,7 +83,7 @@ Json report_json(const recording::ReadReport& r) {
   return j;
 }
 
-Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json vec_json(const Vec3& v) { return Json(std::vector<double>{v.x(), v.y(), v.z()}); }
 
 // A recording the filters can run on: at least 2 visible OTS frames, at least 1 s of IMU, the
 // OTS frames overlapping the IMU's time by at least 1 s, and no IMU gap longer than 1 s (the
@@ -445,16 +445,16 @@ Json replay_inputs_json(const Recording& rec, const ReplayResult& r, const Repla
   j["time_origin_ns"] = rec.t0_ns;
   j["tracking_start_s"] = ns_to_s(r.tracking_start_ns - rec.t0_ns);
   Json w = Json::array();
-  for (const auto& [a, b] : r.windows_s) w.push_back(Json::array_of(std::vector<double>{a, b}));
+  for (const auto& [a, b] : r.windows_s) w.push_back(Json(std::vector<double>{a, b}));
   j["windows_s"] = w;
   j["reference"] = r.reference;
-  j["reference_points_in_window"] = Json::array_of(r.reference_points);
+  j["reference_points_in_window"] = Json(r.reference_points);
   j["ots_visible_recorded"] = r.ots_visible_recorded;
   j["ots_withheld"] = r.ots_withheld;
   Json c = Json::object();
   c["source"] = cal.source;
-  const Json keys = replay_calibration_keys(r.calibration);  // kept alive: members() refers into it
-  for (const auto& [key, value] : keys.members()) c[key] = value;
+  const Json keys = replay_calibration_keys(r.calibration);  // kept alive: items() refers into it
+  for (const auto& [key, value] : keys.items()) c[key] = value;
   c["gyro_bias_I2_at_rest_deg_s"] = vec_json(r.calibration.gyro_bias_I2 * kDegPerRad);
   Json d = Json::array();
   for (const std::string& k : cal.defaulted) d.push_back(k);

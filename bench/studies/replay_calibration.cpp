@@ -24,8 +24,8 @@ std::optional<Quat> quat_from(const YamlReader& r, std::string_view key) {
   return q.normalized();
 }
 
-Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
-Json quat_json(const Quat& q) { return Json::array_of(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
+Json vec_json(const Vec3& v) { return Json(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json quat_json(const Quat& q) { return Json(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
 
 }  // namespace
 

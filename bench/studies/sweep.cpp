@@ -19,8 +19,8 @@ struct KeyPoint {
 std::vector<std::string> swept_keys(const std::vector<TrackingVariantResult>& variants) {
   // The keys every variant sweeps (a key only some variants set has its default elsewhere).
   std::vector<std::string> keys;
-  for (const auto& [k, val] : variants.front().scenario.swept.members())
-    if (std::all_of(variants.begin(), variants.end(), [&](const TrackingVariantResult& v) { return v.scenario.swept.find(k); }))
+  for (const auto& [k, val] : variants.front().scenario.swept.items())
+    if (std::all_of(variants.begin(), variants.end(), [&](const TrackingVariantResult& v) { return json_find(v.scenario.swept, k) != nullptr; }))
       keys.push_back(k);
   return keys;
 }
@@ -29,7 +29,7 @@ std::vector<std::string> swept_keys(const std::vector<TrackingVariantResult>& va
 std::vector<KeyPoint> key_points(const std::vector<TrackingVariantResult>& variants, const std::string& key) {
   std::vector<KeyPoint> pts;
   for (std::size_t i = 0; i < variants.size(); ++i) {
-    const Json* x = variants[i].scenario.swept.find(key);
+    const Json* x = json_find(variants[i].scenario.swept, key);
     if (!x) continue;
     auto it = std::find_if(pts.begin(), pts.end(), [&](const KeyPoint& p) { return p.value == *x; });
     if (it == pts.end()) {
@@ -40,7 +40,7 @@ std::vector<KeyPoint> key_points(const std::vector<TrackingVariantResult>& varia
   }
   if (std::all_of(pts.begin(), pts.end(), [](const KeyPoint& p) { return p.value.is_number(); }))
     std::stable_sort(pts.begin(), pts.end(),
-                     [](const KeyPoint& a, const KeyPoint& b) { return a.value.as_double() < b.value.as_double(); });
+                     [](const KeyPoint& a, const KeyPoint& b) { return a.value.get<double>() < b.value.get<double>(); });
   return pts;
 }
 
@@ -73,7 +73,11 @@ FilterFigures figures(const std::vector<TrackingVariantResult>& variants, const 
   return f;
 }
 
-std::string value_text(const Json& v) { return v.is_string() ? v.as_string() : v.dump(0); }
+// Numbers as their shortest text ("5", not nlohmann's "5.0"), as in the file names and tables.
+std::string value_text(const Json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  return v.is_number_float() ? json_number(v.get<double>()) : json_compact(v);
+}
 
 std::string safe(const std::string& s) {
   std::string o = s;
@@ -147,7 +151,7 @@ void plot_sweep(const std::vector<TrackingVariantResult>& variants, const std::f
     const auto pts = key_points(variants, key);
     const bool numeric = std::all_of(pts.begin(), pts.end(), [](const KeyPoint& p) { return p.value.is_number(); });
     std::vector<double> xs;
-    for (std::size_t i = 0; i < pts.size(); ++i) xs.push_back(numeric ? pts[i].value.as_double() : static_cast<double>(i));
+    for (std::size_t i = 0; i < pts.size(); ++i) xs.push_back(numeric ? pts[i].value.get<double>() : static_cast<double>(i));
     plot::Figure fig(1000, 900, 2, 1);
     fig.title(s0.name + ": sweep against " + key);
     plot::Axes& top = fig.axes(0, 0);

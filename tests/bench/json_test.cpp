@@ -1,10 +1,16 @@
+// What of bench/io/json.hpp is otsimu's own around nlohmann::ordered_json: the strict reader
+// (positions, duplicate keys, UTF-8, depth), load_json_file's caps, and the writers' guarantees
+// (exact numbers, null for non-finite, key order, a clear error for strings that are not UTF-8).
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
+#include <unistd.h>
 
 #include "bench/io/json.hpp"
 
@@ -25,29 +31,95 @@ JsonParseError parse_error(F&& f) {
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-}  // namespace
-
-TEST_CASE("Strings are escaped as RFC 8259 requires", "[json]") {
-  // Quote, backslash, the short escapes, other control characters as \u00XX; UTF-8 unchanged.
-  const std::string s = std::string("a\"b\\c/\n\t\r\b\f") + '\x01' + "\x7f" + "\xc3\xa9";
-  CHECK(Json(s).dump() == "\"a\\\"b\\\\c/\\n\\t\\r\\b\\f\\u0001\\u007f\xc3\xa9\"");
-  CHECK(Json::parse(Json(s).dump()).as_string() == s);
-  // \u escapes decode to UTF-8, surrogate pairs included (U+1F600 is F0 9F 98 80).
-  CHECK(Json::parse(R"("\u00e9\ud83d\ude00\/")").as_string() == "\xc3\xa9\xf0\x9f\x98\x80/");
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("otsimu_json_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / name;
 }
 
-TEST_CASE("Doubles round-trip exactly through their shortest text", "[json]") {
-  std::vector<double> values = {0.1,
-                                1.0 / 3.0,
-                                -2.5e-7,
-                                1e-300,
-                                5e-324,  // smallest denormal
-                                std::numeric_limits<double>::max(),
-                                -0.0,
-                                123456789.123456789,
-                                0.0193};
+}  // namespace
+
+TEST_CASE("Parse errors carry source line and column", "[json]") {
+  // Line 3 is `  "b": x`; x is its 8th character.
+  JsonParseError e = parse_error([] { parse_json("{\n  \"a\": 1,\n  \"b\": x\n}", "base.json"); });
+  CHECK(e.source() == "base.json");
+  CHECK(e.line() == 3);
+  CHECK(e.column() == 8);
+  CHECK(std::string(e.what()).rfind("base.json:3:8: syntax error while parsing value - invalid literal", 0) == 0);
+  // No "[json.exception...]" prefix nor nlohmann's own position in the message.
+  CHECK(e.message().find("json.exception") == std::string::npos);
+  CHECK(e.message().find("line") == std::string::npos);
+
+  e = parse_error([] { parse_json("[1, 2,]"); });  // trailing comma: ']' at column 7
+  CHECK(e.line() == 1);
+  CHECK(e.column() == 7);
+  e = parse_error([] { parse_json("{\"a\": 1,}"); });
+  CHECK(e.column() == 9);
+  e = parse_error([] { parse_json("// comment\n1"); });
+  CHECK(e.column() == 1);
+  e = parse_error([] { parse_json("NaN"); });
+  CHECK(e.column() == 1);
+  e = parse_error([] { parse_json("1 2"); });
+  CHECK(e.column() == 3);
+  e = parse_error([] { parse_json("012"); });  // leading zero: the "12" after "0"
+  CHECK(e.column() == 3);
+  e = parse_error([] { parse_json("[1e999]"); });
+  CHECK(e.message() == "number overflow parsing '1e999'");
+  e = parse_error([] { parse_json(""); });
+  CHECK(e.line() == 1);
+  CHECK(e.column() == 1);
+  e = parse_error([] { parse_json("\xEF\xBB\xBF{}"); });
+  CHECK(e.message() == "a byte order mark before the JSON value");
+}
+
+TEST_CASE("Duplicate keys are refused at the key", "[json]") {
+  JsonParseError e = parse_error([] { parse_json("{\"a\": 1, \"a\": 2}"); });
+  CHECK(e.message() == "duplicate key \"a\"");
+  CHECK(e.column() == 10);
+  // Nested, on another line, with escaped quotes in the key.
+  e = parse_error([] { parse_json("{\"o\": {\"x\\\"y\": 1,\n  \"x\\\"y\": 2}}", "b.json"); });
+  CHECK(e.message() == "duplicate key \"x\"y\"");
+  CHECK(e.line() == 2);
+  CHECK(e.column() == 3);
+  // The same key in two objects is fine.
+  CHECK(parse_json(R"([{"a": 1}, {"a": 2}])").size() == 2);
+}
+
+TEST_CASE("Text that is not UTF-8 is a parse error naming where (RFC 8259 section 8.1)", "[json]") {
+  // Found by fuzz/fuzz_json: a key with the bytes 9c 96 must not parse.
+  JsonParseError e = parse_error([] { parse_json("{\n \"\x9c\x96" "as\": 1}", "b.json"); });
+  CHECK(e.line() == 2);
+  CHECK(e.column() == 3);
+  CHECK(e.message() == "a string that is not UTF-8 (byte 0x9c)");
+  // A sequence cut short is named by its first byte.
+  e = parse_error([] { parse_json("[\"ok \xc3\xa9, cut \xc3\"]"); });
+  CHECK(e.column() == 14);
+  CHECK(e.message() == "a string that is not UTF-8 (byte 0xc3)");
+  // A lone continuation byte after a valid sequence is named itself.
+  e = parse_error([] { parse_json("[\"\xc3\xa9\x80\"]"); });
+  CHECK(e.column() == 5);
+  CHECK(e.message() == "a string that is not UTF-8 (byte 0x80)");
+  // Overlong and surrogate encodings are not UTF-8 either, nor is an unpaired \u surrogate.
+  CHECK_THROWS_AS(parse_json("\"\xc0\xaf\""), JsonParseError);
+  CHECK_THROWS_AS(parse_json("\"\xed\xa0\x80\""), JsonParseError);
+  CHECK_THROWS_AS(parse_json(R"("\ud800")"), JsonParseError);
+  CHECK(parse_json("\"\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80\"").get<std::string>() ==
+        "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80");
+  CHECK(parse_json(R"("\u00e9\ud83d\ude00\/")").get<std::string>() == "\xc3\xa9\xf0\x9f\x98\x80/");
+}
+
+TEST_CASE("Nesting deeper than 256 is refused", "[json]") {
+  CHECK_NOTHROW(parse_json(std::string(256, '[') + std::string(256, ']')));
+  const JsonParseError e = parse_error([] { parse_json(std::string(100000, '[')); });
+  CHECK(e.message() == "nesting deeper than 256");
+  CHECK(e.column() == 257);
+}
+
+TEST_CASE("Doubles round-trip exactly through the text written", "[json]") {
+  std::vector<double> values = {0.1, 1.0 / 3.0, -2.5e-7, 1e-300, 5e-324, std::numeric_limits<double>::max(),
+                                -0.0, 123456789.123456789, 0.0193, 1.0, 1e21};
   std::mt19937_64 rng(12345);
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < 5000; ++i) {
     // Random bit patterns cover every exponent; skip NaN/inf.
     std::uint64_t bits = rng();
     double d;
@@ -55,138 +127,107 @@ TEST_CASE("Doubles round-trip exactly through their shortest text", "[json]") {
     if (std::isfinite(d)) values.push_back(d);
   }
   for (const double d : values) {
-    const std::string text = Json(d).dump();
-    const double back = Json::parse(text).as_double();
-    INFO(text);
-    CHECK(same_bits(back, d));
+    for (const std::string& text : {json_compact(Json(d)), json_pretty(Json::array({d}))}) {
+      INFO(text);
+      const Json back = parse_json(text);
+      CHECK(same_bits((back.is_array() ? back.at(0) : back).get<double>(), d));
+    }
   }
-  CHECK(json_number(0.1) == "0.1");
+  CHECK(json_compact(Json(0.1)) == "0.1");
+  CHECK(json_compact(Json(-0.0)) == "-0.0");
+  CHECK(json_compact(Json(1.0)) == "1.0");  // an integral double stays a double
+  CHECK(json_number(0.1) == "0.1");         // the shortest text, for YAML
   CHECK(json_number(-0.0) == "-0");
   CHECK(json_number(1e21) == "1e+21");
+  CHECK(json_number(std::nan("")) == "null");
 }
 
-TEST_CASE("Non-finite numbers are written as null, and integers stay exact", "[json]") {
+TEST_CASE("Non-finite numbers are written as null and integers stay exact", "[json]") {
   Json j = Json::object();
   j["nan"] = std::nan("");
   j["inf"] = std::numeric_limits<double>::infinity();
   j["i64min"] = std::numeric_limits<std::int64_t>::min();
   j["u64max"] = std::numeric_limits<std::uint64_t>::max();
   j["size"] = std::size_t{3};
-  CHECK(j.dump(0) ==
+  CHECK(json_compact(j) ==
         R"({"nan":null,"inf":null,"i64min":-9223372036854775808,"u64max":18446744073709551615,"size":3})");
-  const Json back = Json::parse(j.dump());
-  CHECK(back.at("i64min").as_int() == std::numeric_limits<std::int64_t>::min());
-  CHECK(back.at("u64max").as_uint() == std::numeric_limits<std::uint64_t>::max());
+  const Json back = parse_json(json_pretty(j));
+  CHECK(back.at("i64min").get<std::int64_t>() == std::numeric_limits<std::int64_t>::min());
+  CHECK(back.at("u64max").get<std::uint64_t>() == std::numeric_limits<std::uint64_t>::max());
   CHECK(back.at("nan").is_null());
-  CHECK(back.at("size").is_integer());
+  CHECK(back.at("size").is_number_integer());
+  const Json big = parse_json("18446744073709551616");  // past uint64: a double
+  CHECK(big.is_number_float());
 }
 
-TEST_CASE("Objects keep insertion order and pretty printing is deterministic", "[json]") {
+TEST_CASE("Objects keep insertion order and the pretty text has a 2-space indent", "[json]") {
   Json j = Json::object();
   j["scenario"] = "table4";
   j["runs"] = 100;
   j["rate"]["mean"] = 0.0123;
-  j["rate"]["p95"] = 0.02;
-  j["vec"] = Json::array_of(std::vector<double>{1, 2.5, 3});
+  j["vec"] = Json(std::vector<double>{1, 2.5});
   j["empty"] = Json::array();
-  j["list"].push_back(Json::object());
-  j["list"][0]["a"] = true;
   j["runs"] = 200;  // replaced in place: keeps its position
-  CHECK(j.dump() ==
+  CHECK(json_pretty(j) ==
         "{\n"
         "  \"scenario\": \"table4\",\n"
         "  \"runs\": 200,\n"
         "  \"rate\": {\n"
-        "    \"mean\": 0.0123,\n"
-        "    \"p95\": 0.02\n"
+        "    \"mean\": 0.0123\n"
         "  },\n"
-        "  \"vec\": [1, 2.5, 3],\n"
-        "  \"empty\": [],\n"
-        "  \"list\": [\n"
-        "    {\n"
-        "      \"a\": true\n"
-        "    }\n"
-        "  ]\n"
+        "  \"vec\": [\n"
+        "    1.0,\n"
+        "    2.5\n"
+        "  ],\n"
+        "  \"empty\": []\n"
         "}");
-  CHECK(Json::parse(j.dump()) == j);
-  CHECK(Json::parse(j.dump(0)) == j);
-  CHECK(j.erase("empty"));
-  CHECK_FALSE(j.contains("empty"));
-  CHECK_THROWS_AS(j.at("nope"), std::out_of_range);
-  CHECK_THROWS_AS(j.at("scenario").as_double(), std::invalid_argument);
+  CHECK(parse_json(json_pretty(j)) == j);
+  CHECK(parse_json(json_compact(j)) == j);
+  CHECK(json_find(j, "runs") == &j.at("runs"));
+  CHECK(json_find(j, "nope") == nullptr);
+  CHECK(json_find(Json(1), "runs") == nullptr);
 }
 
-TEST_CASE("Parse errors carry line and column", "[json]") {
-  // Line 3 is `  "b": x`; x is its 8th character.
-  JsonParseError e = parse_error([] { Json::parse("{\n  \"a\": 1,\n  \"b\": x\n}", "base.json"); });
-  CHECK(e.line() == 3);
-  CHECK(e.column() == 8);
-  CHECK(std::string(e.what()) == "base.json:3:8: expected a value, got 'x'");
+TEST_CASE("A string that is not UTF-8 is a write error naming where", "[json]") {
+  Json j = Json::object();
+  j["scenarios"][0]["file"] = std::string("a\xff" "b.csv");
+  CHECK_THROWS_WITH(json_pretty(j), "cannot write JSON: the string at \"/scenarios/0/file\" is not UTF-8 "
+                                    "(invalid UTF-8 byte at index 1: 0xFF)");
+  CHECK_THROWS_AS(json_compact(j), JsonWriteError);
+  Json k = Json::object();
+  k["o"][std::string("k\xc3")] = 1;
+  CHECK_THROWS_WITH(json_compact(k), "cannot write JSON: a key of the object at \"/o\" is not UTF-8 "
+                                     "(incomplete UTF-8 string; last byte: 0xC3)");
+  // Valid sequences of 2, 3 and 4 bytes are written as they are; control characters escaped.
+  const std::string ok = "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80";
+  CHECK(json_compact(Json(ok)) == "\"" + ok + "\"");
+  CHECK(json_compact(Json(std::string("a\"b\\c\n\x01"))) == R"("a\"b\\c\n\u0001")");
+}
 
-  e = parse_error([] { Json::parse("[1, 2,]"); });  // trailing comma: ']' at column 7
-  CHECK(e.column() == 7);
-  e = parse_error([] { Json::parse("{\"a\": 1 \"b\": 2}"); });
-  CHECK(e.message() == "expected ',' or '}' in an object, got '\"'");
-  e = parse_error([] { Json::parse("{\"a\": 1, \"a\": 2}"); });
-  CHECK(e.message() == "duplicate key \"a\"");
-  CHECK(e.column() == 10);
-  e = parse_error([] { Json::parse("\"abc"); });
-  CHECK(e.message() == "unterminated string");
-  e = parse_error([] { Json::parse("012"); });
-  CHECK(e.message() == "leading zero in a number");
-  e = parse_error([] { Json::parse("1 2"); });
-  CHECK(e.message() == "unexpected '2' after the JSON value");
-  e = parse_error([] { Json::parse("NaN"); });
-  CHECK(e.line() == 1);
-  e = parse_error([] { Json::parse("[1e999]"); });
-  CHECK(e.column() == 2);
-  e = parse_error([] { Json::parse(""); });
-  CHECK(e.message() == "expected a value, got end of input");
-  e = parse_error([] { Json::load_file("/nonexistent/otsimu/b.json"); });
+TEST_CASE("load_json_file reads regular files only and names the file", "[json]") {
+  const auto good = scratch("good.json");
+  std::ofstream(good) << "{\"a\": [1, 2]}\n";
+  CHECK(load_json_file(good).at("a").size() == 2);
+
+  const auto bad = scratch("bad.json");
+  std::ofstream(bad) << "{\"a\": 1,\n \"a\": 2}\n";
+  JsonParseError e = parse_error([&] { load_json_file(bad); });
+  CHECK(e.source() == bad.string());
+  CHECK(e.line() == 2);
+
+  e = parse_error([] { load_json_file("/nonexistent/otsimu/b.json"); });
   CHECK(e.line() == 0);
   CHECK(e.source() == "/nonexistent/otsimu/b.json");
-}
+  CHECK(std::string(e.what()).rfind("/nonexistent/otsimu/b.json: cannot read file: ", 0) == 0);
+  e = parse_error([] { load_json_file(std::filesystem::temp_directory_path()); });
+  CHECK(e.message() == "cannot read file: is a directory");
+  e = parse_error([] { load_json_file("/dev/zero"); });
+  CHECK(e.message() == "cannot read file: not a regular file");
 
-TEST_CASE("Parsed numbers: integers, doubles, negative zero", "[json]") {
-  const Json j = Json::parse(R"([0, -0, 1.5, -3, 1e2, 18446744073709551615, 1e-400])");
-  CHECK(j[0].is_integer());
-  CHECK(j[1].is_number());
-  CHECK(std::signbit(j[1].as_double()));  // "-0" keeps its sign
-  CHECK(j[2].as_double() == 1.5);
-  CHECK(j[3].as_int() == -3);
-  CHECK_FALSE(j[4].is_integer());
-  CHECK(j[4].as_int() == 100);  // an integral double converts
-  CHECK(j[5].as_uint() == std::numeric_limits<std::uint64_t>::max());
-  CHECK(j[6].as_double() == 0.0);  // underflow reads as zero
-  CHECK(Json(1) == Json(1.0));
-}
-
-TEST_CASE("Strings that are not UTF-8 are written as valid UTF-8", "[json]") {
-  // Latin-1, a lone continuation byte, a cut sequence, an overlong and a surrogate: U+FFFD each.
-  CHECK(Json(std::string("a\xff" "b")).dump() == "\"a\\ufffdb\"");
-  CHECK(Json(std::string("\x80")).dump() == "\"\\ufffd\"");
-  CHECK(Json(std::string("\xc3")).dump() == "\"\\ufffd\"");
-  CHECK(Json(std::string("\xc0\xaf")).dump() == "\"\\ufffd\\ufffd\"");
-  CHECK(Json(std::string("\xed\xa0\x80")).dump() == "\"\\ufffd\\ufffd\\ufffd\"");
-  // Valid sequences of 2, 3 and 4 bytes stay as they are, and everything parses back.
-  const std::string ok = "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80";
-  CHECK(Json(ok).dump() == "\"" + ok + "\"");
-  CHECK(Json::parse(Json(std::string("x\xff")).dump()).as_string() == "x\xef\xbf\xbd");
-}
-
-TEST_CASE("Text that is not UTF-8 is a parse error naming where (RFC 8259 section 8.1)", "[json]") {
-  // Found by fuzz/fuzz_json: a key with the bytes 9c 96 parsed, then dumped as U+FFFD, so the
-  // document read back was another one. Strict parsing refuses it at the first bad byte.
-  JsonParseError e = parse_error([] { Json::parse("{\n \"\x9c\x96" "as\": 1}", "b.json"); });
-  CHECK(e.line() == 2);
-  CHECK(e.column() == 3);
-  CHECK(e.message() == "a string that is not UTF-8 (byte 0x9c)");
-  e = parse_error([] { Json::parse("[\"ok \xc3\xa9, cut \xc3\"]"); });
-  CHECK(e.column() == 14);
-  CHECK(e.message() == "a string that is not UTF-8 (byte 0xc3)");
-  // Overlong and surrogate encodings are not UTF-8 either.
-  CHECK_THROWS_AS(Json::parse("\"\xc0\xaf\""), JsonParseError);
-  CHECK_THROWS_AS(Json::parse("\"\xed\xa0\x80\""), JsonParseError);
-  CHECK(Json::parse("\"\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80\"").as_string() ==
-        "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80");
+  const auto huge = scratch("huge.json");
+  { std::ofstream create(huge); }
+  std::filesystem::resize_file(huge, (std::uintmax_t{64} << 20) + 1);  // sparse
+  e = parse_error([&] { load_json_file(huge); });
+  CHECK(e.message() == "cannot read file: larger than the 64 MiB limit");
+  std::filesystem::remove_all(good.parent_path());
 }

@@ -39,7 +39,7 @@ Json summary(const std::string& name, double mean, double p95, double tip) {
 }
 
 // As written to summary.json and read back: NaN becomes null.
-Json round_trip(const Json& j) { return Json::parse(j.dump(), "baseline.json"); }
+Json round_trip(const Json& j) { return parse_json(json_pretty(j), "baseline.json"); }
 
 }  // namespace
 
@@ -77,7 +77,7 @@ TEST_CASE("check: a baseline that compares nothing is refused", "[check]") {
   // Before the run: a baseline without this run's scenarios, and one that is not a summary.
   CHECK_THROWS_WITH(check_baseline_usable(round_trip(summary("other", 1, 1, 1)), "b.json", {"s"}),
                     Catch::Contains("b.json: --check: the baseline has none of this run's scenarios (s)"));
-  CHECK_THROWS_WITH(check_baseline_usable(Json::parse("[1]", "b.json"), "b.json", {"s"}),
+  CHECK_THROWS_WITH(check_baseline_usable(parse_json("[1]", "b.json"), "b.json", {"s"}),
                     Catch::Contains("not a summary.json"));
   CHECK_NOTHROW(check_baseline_usable(round_trip(summary("s", 1, 1, 1)), "b.json", {"t", "s"}));
 }

@@ -131,8 +131,8 @@ TEST_CASE("replay of a simulated recording gives the bench's figures for that ru
   }
   // And the report is the bench's: one variant, every filter with its statistics.
   const Json j = tracking_variant_json(r.variant);
-  CHECK(j.at("runs").as_double() == 1);
-  CHECK(j.at("filters").at("eskf").at("divergence_rate_deg_s").at("mean").as_double() ==
+  CHECK(j.at("runs").get<double>() == 1);
+  CHECK(j.at("filters").at("eskf").at("divergence_rate_deg_s").at("mean").get<double>() ==
         Approx(s.bench.filters[1].divergence_rate_deg_s).epsilon(0).margin(1e-9));
 }
 
@@ -217,10 +217,10 @@ TEST_CASE("replay counts each kind of bad row and rejects a file they dominate",
   ReplayCalibration cal;
   const Json j = replay_inputs_json(rec, r, cal);
   bool found = false;
-  for (const Json& in : j.at("inputs").elements())
-    if (in.at("file").as_string().find("ots.csv") != std::string::npos) {
-      CHECK(in.at("skipped_rows").as_double() == 5);
-      CHECK(in.at("skipped").at("time_backwards").at("count").as_double() == 1);
+  for (const Json& in : j.at("inputs"))
+    if (in.at("file").get<std::string>().find("ots.csv") != std::string::npos) {
+      CHECK(in.at("skipped_rows").get<double>() == 5);
+      CHECK(in.at("skipped").at("time_backwards").at("count").get<double>() == 1);
       found = true;
     }
   CHECK(found);

@@ -27,8 +27,8 @@ TEST_CASE("a grid expands each variant into the cartesian product of its values"
   CHECK(v[11].occlusion.accumulate_s == 5.0);
   CHECK(v[11].ots.rate_hz == 40.0);
   CHECK(v[11].occlusion.window_s == 5.0);
-  CHECK(v[11].swept.at("ots.rate_hz").as_double() == 40.0);
-  CHECK(v[11].swept.at("occlusion.window_s").as_double() == 5.0);
+  CHECK(v[11].swept.at("ots.rate_hz").get<double>() == 40.0);
+  CHECK(v[11].swept.at("occlusion.window_s").get<double>() == 5.0);
   for (std::size_t i = 0; i < v.size(); ++i) CHECK(v[i].variant_index == i);
 }
 
