@@ -298,7 +298,7 @@ Part read_part(const std::filesystem::path& path) {
     }
   } catch (const Json::exception& e) {
     // A header that parses but lacks a key or has one of another type.
-    throw std::invalid_argument(file.string() + ": bad part header: " + e.what());
+    throw std::invalid_argument(file.string() + ": bad part header: " + json_error_text(e));
   }
   if (!rd.done()) rd.fail();
   return p;

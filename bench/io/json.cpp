@@ -29,7 +29,8 @@ std::string format_parse_what(const std::string& source, int line, int column,
 
 std::string hex_byte(unsigned char b) {
   static constexpr char kHex[] = "0123456789abcdef";
-  return std::string("0x") + kHex[b >> 4] + kHex[b & 15];
+  const char text[] = {'0', 'x', kHex[b >> 4], kHex[b & 15]};
+  return std::string(text, sizeof text);
 }
 
 // A pointer over the text for nlohmann's input adapter that records the last character the
@@ -56,7 +57,6 @@ class TrackedChar {
     ++p_;
     return old;
   }
-  friend bool operator==(const TrackedChar& a, const TrackedChar& b) { return a.p_ == b.p_; }
   friend bool operator!=(const TrackedChar& a, const TrackedChar& b) { return a.p_ != b.p_; }
 
  private:
@@ -98,24 +98,21 @@ class StrictBuilder {
   bool parse_error(std::size_t position, const std::string&, const Json::exception& ex) {
     // `position` counts the characters read, the offending one included (end of input counts).
     std::size_t at = position > 0 ? position - 1 : 0;
-    std::string message = ex.what();
     // "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..."
-    if (!message.empty() && message[0] == '[') {
-      const std::size_t b = message.find("] ");
-      if (b != std::string::npos) message.erase(0, b + 2);
-    }
+    std::string message = json_error_text(ex);
     if (message.rfind("parse error", 0) == 0) {
       const std::size_t c = message.find(": ");
       if (c != std::string::npos) message.erase(0, c + 2);
     }
-    if (message.find("ill-formed UTF-8 byte") != std::string::npos) {
+    if (!text_.empty() && message.find("ill-formed UTF-8 byte") != std::string::npos) {
       // RFC 8259 section 8.1: JSON text is UTF-8. Name the first byte of the broken sequence.
       const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text_[i]); };
       std::size_t lead = at;
-      for (int k = 0; k < 3 && lead > 0 && byte(lead) < 0xC0; ++k) --lead;
+      // (at is the end of the text when it cut a sequence short.)
+      for (int k = 0; k < 4 && lead > 0 && (lead >= text_.size() || byte(lead) < 0xC0); ++k) --lead;
       const unsigned char l = byte(lead);
       const std::size_t n = l >= 0xF0 ? 4 : l >= 0xE0 ? 3 : l >= 0xC0 ? 2 : 1;
-      if (at < text_.size() && lead < at && l >= 0xC0 && lead + n > at) at = lead;
+      if (lead < at && l >= 0xC0 && lead + n > at) at = lead;
       if (at < text_.size()) message = "a string that is not UTF-8 (byte " + hex_byte(byte(at)) + ")";
     }
     fail_at(at, message);
@@ -194,12 +191,11 @@ std::string find_bad_utf8(const Json& j, const Json::json_pointer& at) {
       (void)Json(s).dump();
       return "";
     } catch (const Json::type_error& e) {
-      const std::string what = e.what();  // "[json.exception.type_error.316] invalid UTF-8 byte at index 1: 0xFF"
-      const std::size_t b = what.find("] ");
-      return b == std::string::npos ? what : what.substr(b + 2);
+      return json_error_text(e);  // "invalid UTF-8 byte at index 1: 0xFF"
     }
   };
-  const std::string where = at.empty() ? "the top level" : "\"" + at.to_string() + "\"";
+  std::string where = "the top level";
+  if (!at.empty()) where.assign(1, '"').append(at.to_string()).append(1, '"');
   if (j.is_string()) {
     const std::string why = check(j.get_ref<const std::string&>());
     return why.empty() ? "" : "the string at " + where + " is not UTF-8 (" + why + ")";
@@ -275,6 +271,15 @@ Json load_json_file(const std::filesystem::path& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return parse_json(ss.str(), path.string());
+}
+
+std::string json_error_text(const Json::exception& e) {
+  std::string what = e.what();
+  if (what.rfind("[json.exception.", 0) == 0) {
+    const std::size_t b = what.find("] ");
+    if (b != std::string::npos) what.erase(0, b + 2);
+  }
+  return what;
 }
 
 std::string json_pretty(const Json& j) { return dump_checked(j, 2); }

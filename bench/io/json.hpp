@@ -66,6 +66,11 @@ std::string json_pretty(const Json& j);
 // Compact text on one line (fingerprints, cache keys, shard headers, messages).
 std::string json_compact(const Json& j);
 
+// The text of a nlohmann exception without its "[json.exception.type_error.302] " prefix, as in
+// "type must be number, but is string" (an access to a key of the wrong type, at() of a key
+// that is not there).
+std::string json_error_text(const Json::exception& e);
+
 // The member `key` of an object; nullptr if absent or `j` is not an object.
 const Json* json_find(const Json& j, std::string_view key);
 

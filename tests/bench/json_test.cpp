@@ -95,6 +95,9 @@ TEST_CASE("Text that is not UTF-8 is a parse error naming where (RFC 8259 sectio
   e = parse_error([] { parse_json("[\"ok \xc3\xa9, cut \xc3\"]"); });
   CHECK(e.column() == 14);
   CHECK(e.message() == "a string that is not UTF-8 (byte 0xc3)");
+  e = parse_error([] { parse_json("\"\xc3"); });  // cut by the end of the text
+  CHECK(e.column() == 2);
+  CHECK(e.message() == "a string that is not UTF-8 (byte 0xc3)");
   // A lone continuation byte after a valid sequence is named itself.
   e = parse_error([] { parse_json("[\"\xc3\xa9\x80\"]"); });
   CHECK(e.column() == 5);
