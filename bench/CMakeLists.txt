@@ -13,7 +13,7 @@ foreach(room ${OTSIMU_BENCH_ROOMS})
 endforeach()
 add_library(otsimu_bench STATIC ${OTSIMU_BENCH_SOURCES})
 add_library(otsimu::bench ALIAS otsimu_bench)
-target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp Threads::Threads PRIVATE fmt::fmt)
+target_link_libraries(otsimu_bench PUBLIC otsimu::sim yaml-cpp Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
 # The figures (report/plot*.cpp): cairo with its PNG, PDF and SVG output, text in DejaVu Sans
 # found through fontconfig (libcairo2-dev, fonts-dejavu-core). Public: the tests read the PNGs
 # back with cairo.

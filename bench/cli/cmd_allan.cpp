@@ -113,7 +113,7 @@ int run_allan(const Args& args) {
 
   if (interrupted()) throw Interrupted{};  // Ctrl-C during the work: nothing written
   OutputDir out(args.get("out"));
-  write_text_file(out.file("allan.json"), bench::allan_json(study).dump() + "\n");
+  write_text_file(out.file("allan.json"), json_pretty(bench::allan_json(study)) + "\n");
   write_text_file(out.file("imu.yaml"), bench::kalibr_imu_yaml(study, args.get("rostopic")));
   const plot::FigureFormat figures = figures_format(args);
   bench::plot_allan(study, out.file("allan" + plot::figure_extension(figures)), figures);

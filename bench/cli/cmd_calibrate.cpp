@@ -56,7 +56,7 @@ int calibrate_recording(const Args& args) {
     std::vector<Vec3> rest(raw.gyro.begin(), raw.gyro.begin() + static_cast<std::ptrdiff_t>(det.init_samples));
     c.gyro_bias = calib::gyro_bias_at_rest(rest);
   }
-  write_text_file(out.file("calibration.json"), bench::recording_calibration_json(c).dump() + "\n");
+  write_text_file(out.file("calibration.json"), json_pretty(bench::recording_calibration_json(c)) + "\n");
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped
   out.commit();
   std::cout << bench::recording_calibration_text(c);
@@ -72,7 +72,7 @@ int calibrate_scenario(const Args& args) {
   bench::CalibrationVariantResult r;
   r.scenario = s;
   r.runs.push_back(bench::estimate_calibration(s, setup, run));
-  write_text_file(out.file("calibration.json"), bench::scenario_calibration_json(r, run).dump() + "\n");
+  write_text_file(out.file("calibration.json"), json_pretty(bench::scenario_calibration_json(r, run)) + "\n");
   const plot::FigureFormat figures = figures_format(args);
   bench::plot_calibration(r, out.file("figure4" + plot::figure_extension(figures)), figures);
   if (interrupted()) throw Interrupted{};  // a signal (also SIGPIPE, SIGHUP): the staged files are dropped

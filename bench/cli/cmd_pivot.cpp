@@ -61,7 +61,7 @@ int run_pivot(const Args& args) {
   if (args.has("out")) {
     if (interrupted()) throw Interrupted{};  // Ctrl-C during the work: nothing written
     OutputDir out(args.get("out"));
-    write_text_file(out.file("pivot.json"), bench::pivot_json(file, r).dump() + "\n");
+    write_text_file(out.file("pivot.json"), json_pretty(bench::pivot_json(file, r)) + "\n");
     // The same figures as YAML; `otsimu replay --tip pivot.yaml` reads tip_offset_mm.
     write_text_file(out.file("pivot.yaml"), bench::pivot_yaml(file, r));
     if (interrupted()) throw Interrupted{};  // the staged files are dropped

@@ -373,7 +373,7 @@ int run_replay(const Args& args) {
   sources.rest = rest_source;
   sources.movement = movement_source;
   const Json summary = bench::replay_summary_json(rec, set, result, cal, sources);
-  write_text_file(out.file("summary.json"), summary.dump() + "\n");
+  write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
   std::vector<bench::TrackingVariantResult> all{result.variant};
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all));
   if (!args.flag("no-plots")) {

@@ -119,7 +119,7 @@ int run_tune(const Args& args) {
   if (r.interrupted) throw Interrupted{};
   const std::string cmd = command_line(args);
   write_text_file(out.file("tuned.yaml"), bench::tuned_yaml(problem, r, cmd));
-  write_text_file(out.file("tune.json"), bench::tune_json(problem, r, cmd).dump() + "\n");
+  write_text_file(out.file("tune.json"), json_pretty(bench::tune_json(problem, r, cmd)) + "\n");
   if (!args.flag("no-plots")) {
     const plot::FigureFormat figures = figures_format(args);
     bench::plot_tune(problem, r, out.file("tune" + plot::figure_extension(figures)), figures);

@@ -89,9 +89,9 @@ Json allan_json(const AllanStudy& s) {
       adev.push_back(p.adev);
       rel.push_back(p.rel_error);
     }
-    x["tau_s"] = Json::array_of(tau);
-    x["adev"] = Json::array_of(adev);
-    x["rel_error"] = Json::array_of(rel);
+    x["tau_s"] = Json(tau);
+    x["adev"] = Json(adev);
+    x["rel_error"] = Json(rel);
     cj[c.name] = x;
   }
   j["channels"] = cj;

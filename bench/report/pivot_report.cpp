@@ -9,7 +9,7 @@ namespace otsimu::bench {
 
 namespace {
 
-Json mm_json(const Vec3& v_m) { return Json::array_of(std::vector<double>{v_m.x() * 1e3, v_m.y() * 1e3, v_m.z() * 1e3}); }
+Json mm_json(const Vec3& v_m) { return Json(std::vector<double>{v_m.x() * 1e3, v_m.y() * 1e3, v_m.z() * 1e3}); }
 
 std::string mm_text(const Vec3& v_m, int prec = 3) {
   return fmt::format("({:.{}f}, {:.{}f}, {:.{}f})", v_m.x() * 1e3, prec, v_m.y() * 1e3, prec, v_m.z() * 1e3, prec);
@@ -41,7 +41,7 @@ Json pivot_json(const std::string& file, const characterisation::PivotResult& r)
   j["pivot_point_sigma_mm"] = mm_json(r.sigma_p_OP_O);
   j["rms_residual_mm"] = r.rms_residual_m * 1e3;
   j["max_residual_mm"] = r.max_residual_m * 1e3;
-  j["rotation_spread_deg"] = Json::array_of(std::vector<double>{r.rotation_spread_singular_values[0] * kDegPerRad,
+  j["rotation_spread_deg"] = Json(std::vector<double>{r.rotation_spread_singular_values[0] * kDegPerRad,
                                                                 r.rotation_spread_singular_values[1] * kDegPerRad,
                                                                 r.rotation_spread_singular_values[2] * kDegPerRad});
   j["max_angle_from_mean_deg"] = r.max_angle_from_mean_rad * kDegPerRad;

@@ -38,7 +38,7 @@ Json replay_summary_json(const Recording& rec, const ReplaySettings& set, const 
   if (!rec.truth && !set.ots_rate_hz) vj.erase("rms_visible_raw_ots_deg");  // the OTS against itself
   vj["calibration"] = rj.at("calibration");
   Json health_json = Json::object();
-  for (const auto& [name, lines] : health_warnings(result.variant)) health_json[name] = Json::array_of(lines);
+  for (const auto& [name, lines] : health_warnings(result.variant)) health_json[name] = Json(lines);
   vj["health_warnings"] = health_json;
   Json variants = Json::array();
   variants.push_back(vj);

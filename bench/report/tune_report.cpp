@@ -48,7 +48,7 @@ Json variant_json(const VariantScore& v, bool full) {
   nees["theta_at_occlusion_end"] = v.nees_theta_end;
   nees["bias_at_occlusion_start"] = v.nees_bias_start;
   nees["dof"] = 3;
-  nees["band95"] = Json::array_of(std::vector<double>{v.nees_band.lower, v.nees_band.upper});
+  nees["band95"] = Json(std::vector<double>{v.nees_band.lower, v.nees_band.upper});
   j["nees"] = nees;
   Json nis = Json::object();
   nis["mean"] = v.nis_mean;
@@ -115,7 +115,7 @@ std::string tuned_yaml(const TuneProblem& problem, const TuneResult& r, const st
   y += fmt::format("# use: `include: tuned.yaml` in a scenario; applies to every `{}` in its filters\n", o.filter);
   y += fmt::format("tuning:\n  {}:\n", o.filter);
   const Json t = tuning_json(problem.space(), best.tuning);
-  for (const auto& [k, v] : t.members()) y += fmt::format("    {}: {}\n", k, json_number(v.as_double()));
+  for (const auto& [k, v] : t.items()) y += fmt::format("    {}: {}\n", k, json_number(v.get<double>()));
   return y;
 }
 
@@ -130,7 +130,7 @@ Json tune_json(const TuneProblem& problem, const TuneResult& r, const std::strin
   j["objective"] = objective_name(o.objective);
   j["parameters"] = Json::array();
   for (const auto& k : space.keys) j["parameters"].push_back(k);
-  j["log_bounds"] = Json::array_of(std::vector<double>{space.lower_log, space.upper_log});
+  j["log_bounds"] = Json(std::vector<double>{space.lower_log, space.upper_log});
   j["runs_per_variant"] = problem.runs();
   j["budget"] = o.budget;
   j["seed"] = o.seed;
@@ -209,7 +209,7 @@ std::string tune_table(const TuneProblem& problem, const TuneResult& r) {
   t += fmt::format("{:<24}{:>12}{:>12}\n", "parameter", "start", "tuned");
   const Json ts = tuning_json(space, start.tuning), tb = tuning_json(space, best.tuning);
   for (const auto& k : space.keys)
-    t += fmt::format("{:<24}{:>12}{:>12}\n", k, num(ts.at(k).as_double()), num(tb.at(k).as_double()));
+    t += fmt::format("{:<24}{:>12}{:>12}\n", k, num(ts.at(k).get<double>()), num(tb.at(k).get<double>()));
   t += fmt::format("\n{:<34}{:<10}{:>10}{:>10}{:>10}   NEES tuned (start/end/bias)  band\n", "variant", "role", "start",
                    "tuned", "formula");
   t += variant_rows(start.score, best.score, r.formula, "search");
