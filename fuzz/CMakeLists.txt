@@ -12,6 +12,8 @@ add_library(otsimu_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/bench/io/recording_io.cpp
   ${PROJECT_SOURCE_DIR}/bench/report/regression_check.cpp
   ${PROJECT_SOURCE_DIR}/bench/studies/replay_calibration.cpp
+  ${PROJECT_SOURCE_DIR}/bench/scenario/archive.cpp
+  ${PROJECT_SOURCE_DIR}/bench/scenario/config_node.cpp
   ${PROJECT_SOURCE_DIR}/bench/scenario/scenario.cpp
   ${PROJECT_SOURCE_DIR}/bench/scenario/yaml_strict.cpp
   ${PROJECT_SOURCE_DIR}/fusion/filters/noise.cpp

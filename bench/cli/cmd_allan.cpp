@@ -198,6 +198,7 @@ int run_allan(const Args& args) {
   y.precision(6);
   y << "# Kalibr IMU noise model, `otsimu allan " << file << "` (" << duration_s << " s at " << rate_hz
     << " Hz; the largest axis of each sensor)\n";
+  bench::KalibrImu kalibr;
   Json kj = Json::object();
   for (const auto& [sensor, key] : {std::pair<std::string, std::string>{"accel", "accelerometer"}, {"gyro", "gyroscope"}}) {
     const auto n = worst(sensor, &ch::AllanNoiseFit::white_density);
@@ -206,16 +207,16 @@ int run_allan(const Args& args) {
       y << "# " << key << "_*: not measured in this file\n";
       continue;
     }
-    y << key << "_noise_density: " << *n << "   # [" << (sensor == "gyro" ? "rad/s" : "m/s^2") << "/sqrt(Hz)]\n";
-    y << key << "_random_walk: " << *k << "   # [" << (sensor == "gyro" ? "rad/s^2" : "m/s^3") << "/sqrt(Hz)]\n";
+    (sensor == "gyro" ? kalibr.gyroscope_noise_density : kalibr.accelerometer_noise_density) = *n;
+    (sensor == "gyro" ? kalibr.gyroscope_random_walk : kalibr.accelerometer_random_walk) = *k;
     kj[key + "_noise_density"] = *n;
     kj[key + "_random_walk"] = *k;
   }
-  y << "rostopic: " << args.get("rostopic") << "\n";
-  y << "update_rate: " << rate_hz << "\n";
+  kalibr.rostopic = args.get("rostopic");
+  kalibr.update_rate = rate_hz;
   j["kalibr"] = kj;
   write_text_file(out.file("allan.json"), j.dump() + "\n");
-  write_text_file(out.file("imu.yaml"), y.str());
+  write_text_file(out.file("imu.yaml"), y.str() + bench::kalibr_imu_yaml(kalibr, 6));
 
   // The figure: a panel per sensor, the curves and the fitted lines.
   const bool both = !gyro.empty() && !accel.empty();

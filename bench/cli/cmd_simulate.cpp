@@ -15,18 +15,15 @@ namespace {
 // The keys of scenarios/README.md "Replay calibration". The start-up-rest gyro bias is not among
 // them: replay measures it over rest_s, as the bench does.
 std::string replay_calibration_yaml(const bench::Scenario& s, std::uint64_t run, const FusionCalibration& c) {
-  Json y = Json::object();
-  y["rest_s"] = s.rest_s;
-  const Json keys = bench::replay_calibration_keys(c);  // kept alive: members() refers into it
-  for (const auto& [key, value] : keys.members()) y[key] = value;
-  y["q_OI1_fully_observable"] = c.q_OI1_known;
-  y["instrument_length_mm"] = s.instrument_length_mm;
-  // JSON is YAML; the comment says what the file is.
+  bench::ReplayCalibrationFile f = bench::replay_calibration_file(c);
+  f.rest_s = s.rest_s;
+  f.q_OI1_fully_observable = c.q_OI1_known;
+  f.instrument_length_mm = s.instrument_length_mm;
   return "# The calibration otsimu bench gives the filters in run " + std::to_string(run) + " of " +
          s.file.string() + " [" + s.label + "]\n# (" +
          (s.calibration.source == bench::CalibrationSpec::Source::kEstimated ? "estimated from the run's static poses"
                                                                             : "from the truth") +
-         "), for `otsimu replay --calibration`.\n" + y.dump() + "\n";
+         "), for `otsimu replay --calibration`.\n" + bench::replay_calibration_yaml(f);
 }
 
 }  // namespace

@@ -53,7 +53,7 @@ Json tuning_json(const bench::ParameterSpace& space, const NoiseTuning& t) {
   Json j = Json::object();
   for (const std::string& k : space.keys)
     for (const bench::NoiseTuningKey& nk : bench::noise_tuning_keys())
-      if (k == nk.name) j[k] = t.*nk.field;
+      if (k == nk.name) j[k] = nk.of(t);
   return j;
 }
 
@@ -217,9 +217,7 @@ int run_tune(const Args& args) {
       y << "# held out (" << join(problem.holdout_labels()) << "): start " << fmt(r.holdout_before->objective)
         << ", tuned " << fmt(r.holdout_after->objective) << ", formula " << fmt(r.holdout_formula->objective) << "\n";
     y << "# use: `include: tuned.yaml` in a scenario; applies to every `" << o.filter << "` in its filters\n";
-    y << "tuning:\n  " << o.filter << ":\n";
-    const Json t = tuning_json(space, best.tuning);
-    for (const auto& [k, v] : t.members()) y << "    " << k << ": " << json_number(v.as_double()) << "\n";
+    y << bench::tuned_yaml(o.filter, best.tuning, space);
     write_text_file(out.file("tuned.yaml"), y.str());
   }
   // tune.json: settings, start / tuned / formula per variant, held out, every evaluation.

@@ -12,12 +12,31 @@
 
 #include "bench/io/json.hpp"
 #include "fusion/filters/noise.hpp"
+#include "fusion/name_value.hpp"
 #include "fusion/types.hpp"
 #include "sim/sensors/imu_model.hpp"
 
 namespace otsimu::bench {
 
+// Each struct lists its YAML keys once, in a Serialize (fusion/name_value.hpp): the strict loader,
+// the effective-scenario echo of summary.json and the writers walk it (bench/scenario/archive.hpp).
+// Defaults are the member initialisers.
+
+// What a run can do (README, "Limits and guarantees"): every time of the timeline within
+// kMaxRunS, at most kMaxImuSamples per IMU over the whole run, an IMU rate the simulator can
+// sample (ImuParams::Serialize's range). A scenario beyond them is refused at load, before any
+// physics runs.
+inline constexpr double kMaxRunS = 1000.0;
+inline constexpr double kMaxImuSamples = 2e6;
+inline constexpr double kMaxImuRateHz = 10000.0;  // = the range of ImuParams::rate_hz
+// A time of the timeline: in [lo, kMaxRunS], or (lo, kMaxRunS].
+inline Range run_time(double lo = 0.0, bool lo_exclusive = false) {
+  return {lo, kMaxRunS, lo_exclusive, false};
+}
+
 enum class Experiment { kTracking, kCalibration };
+inline constexpr std::pair<std::string_view, Experiment> kExperimentNames[] = {
+    {"tracking", Experiment::kTracking}, {"calibration", Experiment::kCalibration}};
 
 // The stage's motion after the start-up rest (platter angle about the vertical).
 struct MotionSpec {
@@ -32,6 +51,28 @@ struct MotionSpec {
   // the bias is accumulated while moving, then the marker is lost at rest); true: it keeps
   // moving (Table 5).
   bool moving_during_occlusion = true;
+
+  static constexpr std::pair<std::string_view, Type> kTypeNames[] = {
+      {"static", Type::kStatic}, {"sine", Type::kSine}, {"ramp", Type::kRamp}, {"steps", Type::kSteps}};
+  // The keys of the type's motion only; the others are unknown keys.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OTSIMU_NVP(type).names(kTypeNames));
+    a->Visit(OTSIMU_NVP(moving_during_occlusion));
+    if (type == Type::kSine) {
+      a->Visit(OTSIMU_NVP(amplitude_deg).in(Range::between(0, 90)));
+      a->Visit(OTSIMU_NVP(period_s).in(Range::between(0.2, 1e4)));
+      a->Visit(OTSIMU_NVP(phase_deg));
+    } else if (type == Type::kRamp) {
+      a->Visit(OTSIMU_NVP(rate_deg_s).in(Range::between(-90, 90)).required());
+    } else if (type == Type::kSteps) {
+      a->VisitMaps("steps", &steps, true, [&](auto* st, std::pair<double, double>& step, std::size_t k) {
+        st->Visit(MakeNameValue("t_s", &step.first).in(Range::at_least(0)).required());
+        st->Visit(MakeNameValue("angle_deg", &step.second).in(Range::between(-180, 180)).required());
+        if (k > 0 && step.first <= steps[k - 1].first) st->Fail("t_s", "step times must increase");
+      });
+    }
+  }
 };
 
 // Where the OTS camera stands: its position and the point its viewing axis (+z of O) aims at,
@@ -39,6 +80,13 @@ struct MotionSpec {
 struct OtsPlacement {
   Vec3 position_m = Vec3(-0.965926, 0.0, 1.373819);  // models/testbed.xml default: 1 m, 15 deg up
   Vec3 look_at_m = Vec3(0.0, 0.0, 1.115);             // the gimbal centre (marker centroid)
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OTSIMU_NVP(position_m));
+    a->Visit(OTSIMU_NVP(look_at_m));
+    if ((look_at_m - position_m).norm() < 0.05) a->Fail("look_at_m", "must be at least 5 cm from position_m");
+  }
 };
 
 struct OtsSpec {
@@ -57,6 +105,29 @@ struct OtsSpec {
   bool enforce_volume = true;
   OtsPlacement placement;                  // while tracking
   std::optional<OtsPlacement> calibration_placement;  // while calibrating (default: the same)
+
+  static constexpr std::pair<std::string_view, Model> kModelNames[] = {{"fiducial", Model::kFiducial},
+                                                                       {"pose", Model::kPose}};
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OTSIMU_NVP(model).names(kModelNames));
+    a->Visit(OTSIMU_NVP(rate_hz).in(Range::between(1, 1000)));
+    if (model == Model::kFiducial) {
+      a->Visit(OTSIMU_NVP(fle_lateral_mm).in(Range::at_least(-1)));
+      a->Visit(OTSIMU_NVP(fle_axial_mm).in(Range::at_least(-1)));
+    } else {
+      a->Visit(OTSIMU_NVP(orientation_noise_deg).in(Range::at_least(0)));
+      a->Visit(OTSIMU_NVP(position_noise_mm).in(Range::at_least(0)));
+    }
+    a->Visit(OTSIMU_NVP(latency_ms).in(Range::between(0, 1000)));
+    a->Visit(OTSIMU_NVP(jitter_ms).in(Range::between(0, 100)));
+    a->Visit(OTSIMU_NVP(motion_noise_per_deg_s).in(Range::between(0, 10)));
+    a->Visit(OTSIMU_NVP(outlier_probability).in(Range::between(0, 1)));
+    a->Visit(OTSIMU_NVP(three_sphere_probability).in(Range::between(0, 1)));
+    a->Visit(OTSIMU_NVP(enforce_volume));
+    a->Visit(OTSIMU_NVP(placement));
+    a->Visit(OTSIMU_NVP(calibration_placement).seeded(&placement));  // given: starts from `placement`
+  }
 };
 
 struct OcclusionSpec {
@@ -68,11 +139,45 @@ struct OcclusionSpec {
   // true: the OTS is told to hide the marker over the measured window; false: only geometry
   // (line of sight, volume) or drop-outs hide it there (e.g. a hand scenario).
   bool schedule_window = true;
+
+  // `rest_s`: the start-up rest before the timeline's visible motion (Scenario::rest_s); the run
+  // ends at rest_s + accumulate_s + window_s, and so must every window.
+  template <typename Archive>
+  void Serialize(Archive* a, double rest_s = 0.0) {
+    // No visible motion before the window leaves the filters nothing to accumulate: NaN figures.
+    a->Visit(OTSIMU_NVP(accumulate_s).in(run_time(0.0, true)));
+    a->Visit(OTSIMU_NVP(window_s).in(run_time(0.1, true)));
+    const double run_end_s = rest_s + accumulate_s + window_s;
+    if (run_end_s > kMaxRunS)
+      a->Fail("window_s", "the run (rest_s + accumulate_s + window_s = " + std::to_string(run_end_s) +
+                              " s) is longer than the " + std::to_string(static_cast<int>(kMaxRunS)) + " s limit");
+    // Windows of [start_s, end_s] within the run: one past the end hides nothing the metrics see.
+    a->VisitMaps("windows", &extra_windows_s, false, [&](auto* w, std::pair<double, double>& win, std::size_t) {
+      w->Visit(MakeNameValue("start_s", &win.first).in(Range::at_least(0)).required());
+      w->Visit(MakeNameValue("end_s", &win.second).in(Range::at_least(0)).required());
+      if (win.second <= win.first) w->Fail("end_s", "must be greater than start_s = " + std::to_string(win.first));
+      if (win.second > run_end_s)
+        w->Fail("end_s", "is beyond the run's end at " + std::to_string(run_end_s) +
+                             " s (motion.rest_s + occlusion.accumulate_s + occlusion.window_s)");
+    });
+    a->Visit(OTSIMU_NVP(dropout_probability).in(Range::between(0, 1)));
+    a->Visit(OTSIMU_NVP(line_of_sight));
+    a->Visit(OTSIMU_NVP(schedule_window));
+  }
 };
 
 // The occluder: piecewise-linear positions (t [s], x, y, z [m]) in the world.
 struct HandSpec {
   std::vector<std::pair<double, Vec3>> path;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->VisitMaps("path", &path, true, [&](auto* p, std::pair<double, Vec3>& point, std::size_t k) {
+      p->Visit(MakeNameValue("t_s", &point.first).in(Range::at_least(0)).required());
+      p->Visit(MakeNameValue("position_m", &point.second).required());
+      if (k > 0 && point.first <= path[k - 1].first) p->Fail("t_s", "times must increase along the path");
+    });
+  }
 };
 
 struct CalibrationSpec {
@@ -86,6 +191,21 @@ struct CalibrationSpec {
   // A marker-IMU mounting error the calibration left (a fixed rotation vector, marker frame): the
   // filters are given R_MI2 = Exp(-error) R_MI2_calibrated. Zero on the paper's rig.
   Vec3 mounting_error_deg = Vec3::Zero();
+
+  static constexpr std::pair<std::string_view, Source> kSourceNames[] = {{"estimated", Source::kEstimated},
+                                                                         {"truth", Source::kTruth}};
+  static constexpr std::pair<std::string_view, AccelModel> kModelNames[] = {{"sphere", AccelModel::kSphere},
+                                                                            {"ellipsoid", AccelModel::kEllipsoid}};
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OTSIMU_NVP(source).names(kSourceNames));
+    a->Visit(OTSIMU_NVP(model).names(kModelNames));
+    a->Visit(OTSIMU_NVP(poses).in(Range::between(1, 10000)));
+    a->Visit(OTSIMU_NVP(settle_s).in(Range::between(0.1, 60)));
+    a->Visit(OTSIMU_NVP(record_s).in(Range::between(0.1, 60)));
+    a->Visit(OTSIMU_NVP(mounting_error_deg));
+    if (!(mounting_error_deg.norm() <= 45.0)) a->Fail("mounting_error_deg", "must be a rotation of at most 45 deg");
+  }
 };
 
 struct FilterSpec {
@@ -112,13 +232,31 @@ struct FilterSpec {
   // Prior sigma of the start-up-rest gyro bias per axis: how far the bias may have drifted since
   // (temperature, shock). Not a tuning knob for the truth: a statement about the hardware.
   double initial_gyro_bias_sigma_deg_s = 0.1;
+
+  // A filter given as a mapping (`filters: [{name: eskf, ...}]`); a bare name is the defaults.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OTSIMU_NVP(name).required());
+    a->Visit(OTSIMU_NVP(gate_probability).in(Range::between(0.5, 1.0 - 1e-12)));
+    a->Visit(OTSIMU_NVP(robust_probability).in(Range::between(0.0, 1.0 - 1e-12)));
+    a->Visit(OTSIMU_NVP(adaptive_ots_noise));
+    a->Visit(OTSIMU_NVP(tilt_correction));
+    a->Visit(OTSIMU_NVP(estimate_gyro_scale));
+    a->Visit(OTSIMU_NVP(estimate_gyro_misalignment));
+    a->Visit(OTSIMU_NVP(initial_gyro_misalignment_sigma_deg).in(Range::between(1e-6, 10.0)));
+    a->Visit(OTSIMU_NVP(initial_gyro_bias_sigma_deg_s).in(Range::positive()));
+    a->Visit(OTSIMU_NVP(tuning));
+  }
 };
 
 // The variance multipliers of NoiseTuning by their YAML names (`filters[i].tuning.<key>` and
-// `tuning.<filter>.<key>`), in declaration order; `otsimu tune` searches over these names.
+// `tuning.<filter>.<key>`), in the order of NoiseTuning::Serialize (their one list); `otsimu
+// tune` searches over these names.
 struct NoiseTuningKey {
-  const char* name;
-  double NoiseTuning::*field;
+  std::string name;
+  std::size_t index;  // in NoiseTuning::Serialize
+  double& of(NoiseTuning& t) const;
+  double of(const NoiseTuning& t) const;
 };
 std::span<const NoiseTuningKey> noise_tuning_keys();
 
@@ -126,6 +264,13 @@ struct PaperFigure {
   std::string table;           // e.g. "4"
   std::string what;            // e.g. "divergence rate [deg/s]"
   std::vector<double> values;  // one per variant, in the file's variant order
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(OTSIMU_NVP(table).required());
+    a->Visit(OTSIMU_NVP(what));
+    a->Visit(OTSIMU_NVP(values).required());
+  }
 };
 
 struct Scenario {
@@ -180,8 +325,37 @@ struct KalibrImu {
   std::optional<double> gyroscope_random_walk;
   std::optional<double> update_rate;
   std::string rostopic;
+
+  // Read: a pair is whole or absent, at least one is there. Written (`otsimu allan`): the pairs
+  // measured, the topic, the rate; the units as comments.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    const Range nonneg = Range::at_least(0);
+    a->Visit(OTSIMU_NVP(accelerometer_noise_density).in(nonneg).noted("[m/s^2/sqrt(Hz)]"));
+    a->Visit(OTSIMU_NVP(accelerometer_random_walk).in(nonneg).noted("[m/s^3/sqrt(Hz)]"));
+    whole_pair(a, accelerometer_noise_density, accelerometer_random_walk, "accelerometer_noise_density",
+               "accelerometer_random_walk");
+    a->Visit(OTSIMU_NVP(gyroscope_noise_density).in(nonneg).noted("[rad/s/sqrt(Hz)]"));
+    a->Visit(OTSIMU_NVP(gyroscope_random_walk).in(nonneg).noted("[rad/s^2/sqrt(Hz)]"));
+    whole_pair(a, gyroscope_noise_density, gyroscope_random_walk, "gyroscope_noise_density", "gyroscope_random_walk");
+    if (!accelerometer_noise_density && !gyroscope_noise_density)
+      a->Fail("gyroscope_noise_density", "missing required key");
+    a->Visit(OTSIMU_NVP(rostopic));
+    a->Visit(OTSIMU_NVP(update_rate).in(Range::positive()));
+  }
+
+ private:
+  template <typename Archive>
+  static void whole_pair(Archive* a, const std::optional<double>& density, const std::optional<double>& walk,
+                         const char* density_key, const char* walk_key) {
+    if (density && !walk) a->Fail(walk_key, "missing required key");
+    if (walk && !density) a->Fail(density_key, "missing required key");
+  }
 };
 KalibrImu load_kalibr_imu(const std::filesystem::path& file);
+// The file's YAML (KalibrImu::Serialize), numbers with `precision` significant digits (0: the
+// shortest text that reads back), each unit as a comment.
+std::string kalibr_imu_yaml(const KalibrImu& kalibr, int precision = 0);
 // Copies the densities it has (and the rate, when given) into an IMU model; the other terms stay.
 void apply_kalibr_imu(const KalibrImu& kalibr, sensors::ImuParams& params);
 

@@ -5,12 +5,15 @@
 //
 // Two layers:
 //   - ConfigNode: a YAML document loaded into a small tree that remembers, for every node, the file
-//     and 1-based line/column it came from. Loading resolves `include:` (see load_yaml_file).
+//     and 1-based line/column it came from. Loading resolves `include:` (see load_yaml_file;
+//     config_node.cpp).
 //   - YamlReader: a handle over one mapping that hands out typed, range-checked values, records
 //     which keys were consumed, and whose finish() rejects the first unknown key with a
-//     "did you mean" suggestion.
+//     "did you mean" suggestion (yaml_strict.cpp).
+// A config struct does not call these itself: it lists its fields in a Serialize and
+// YamlReadArchive (archive.hpp) reads them through a YamlReader.
 //
-// Typical schema code:
+// Typical schema code (the layer below the archives):
 //   YamlReader root(load_yaml_file(path));
 //   YamlReader ots = root.child("ots");
 //   const double fle_mm = ots.get<double>("fle_rms_mm", 0.25, Range::at_least(0));
@@ -32,6 +35,7 @@
 #include <utility>
 #include <vector>
 
+#include "fusion/name_value.hpp"
 #include "fusion/types.hpp"
 
 namespace YAML {
@@ -151,26 +155,7 @@ ConfigNode merge_config(ConfigNode top, ConfigNode bottom);
 // An empty component is a ConfigError there.
 ConfigNode nest_config(std::string_view dotted_key, ConfigNode leaf, const SourceLocation& key_location);
 
-// Allowed interval for numbers (and for each element of Vec3 and number lists).
-struct Range {
-  double min = -std::numeric_limits<double>::infinity();
-  double max = std::numeric_limits<double>::infinity();
-  bool min_exclusive = false;
-  bool max_exclusive = false;
-
-  static Range any() { return {}; }
-  static Range at_least(double lo) { return {lo, std::numeric_limits<double>::infinity()}; }
-  static Range greater_than(double lo) {
-    return {lo, std::numeric_limits<double>::infinity(), true, false};
-  }
-  static Range positive() { return greater_than(0.0); }  // > 0
-  static Range at_most(double hi) { return {-std::numeric_limits<double>::infinity(), hi}; }
-  static Range between(double lo, double hi) { return {lo, hi}; }  // closed [lo, hi]
-
-  bool contains(double v) const;
-  // ">= 0", "> 0", "<= 1", "in [0, 1]", "in (0, 1]", or "" for any.
-  std::string describe() const;
-};
+// Range (the allowed interval of a number): fusion/name_value.hpp.
 
 // The value types get/require/maybe support. Numbers must be finite plain scalars; integers must
 // be written as integers (no "1e3", no "2.0"); bools are true/false (also True/TRUE, not yes/no);
@@ -223,6 +208,11 @@ class YamlReader {
     return i ? std::optional<E>(pick(names, *i)) : std::nullopt;
   }
 
+  // The index of the string at `key` in `names` (the enum getters above); nullopt if optional and
+  // absent. An unknown string is an error listing the choices and suggesting the closest.
+  std::optional<std::size_t> choose(std::string_view key, const std::vector<std::string_view>& names,
+                                    bool optional) const;
+
   // Nested mappings. child() of a missing key is an error; maybe_child() returns nullopt. Their
   // unknown keys are checked by this reader's finish() as well.
   YamlReader child(std::string_view key) const;
@@ -271,8 +261,6 @@ class YamlReader {
   static E pick(EnumNames<E> names, std::size_t i) {
     return std::data(names)[i].second;
   }
-  std::optional<std::size_t> choose(std::string_view key, const std::vector<std::string_view>& names,
-                                    bool optional) const;
   // Looks up and consumes `key`; nullptr if absent or (when null_is_absent) explicitly null.
   const ConfigNode* take(std::string_view key, bool null_is_absent) const;
   YamlReader make_child(const ConfigNode& node, std::string path) const;

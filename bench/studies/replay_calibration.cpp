@@ -4,30 +4,10 @@
 #include <string>
 #include <vector>
 
+#include "bench/scenario/archive.hpp"
 #include "bench/scenario/yaml_strict.hpp"
 
 namespace otsimu::bench {
-namespace {
-
-Vec3 vec3_from(const YamlReader& r, std::string_view key, const Vec3& fallback, double scale = 1.0) {
-  const auto v = r.maybe<Vec3>(key);
-  return v ? Vec3(*v * scale) : fallback;
-}
-
-std::optional<Quat> quat_from(const YamlReader& r, std::string_view key) {
-  const auto v = r.maybe<std::vector<double>>(key);
-  if (!v) return std::nullopt;
-  if (v->size() != 4) r.fail_at(key, "expected 4 numbers [w, x, y, z], got " + std::to_string(v->size()));
-  const Quat q((*v)[0], (*v)[1], (*v)[2], (*v)[3]);
-  if (!(std::abs(q.norm() - 1.0) <= 1e-3))
-    r.fail_at(key, "not a unit quaternion (norm " + std::to_string(q.norm()) + ")");
-  return q.normalized();
-}
-
-Json vec_json(const Vec3& v) { return Json::array_of(std::vector<double>{v.x(), v.y(), v.z()}); }
-Json quat_json(const Quat& q) { return Json::array_of(std::vector<double>{q.w(), q.x(), q.y(), q.z()}); }
-
-}  // namespace
 
 ReplayCalibration load_replay_calibration(const std::filesystem::path& file) {
   const YamlReader top = YamlReader::from_file(file);
@@ -37,40 +17,58 @@ ReplayCalibration load_replay_calibration(const std::filesystem::path& file) {
   // the rest of that file (tables, the scenario echo) is not read.
   const bool from_calibrate = top.has("estimate");
   const YamlReader r = from_calibrate ? top.child("estimate") : top;
+  ReplayCalibrationFile f;
+  YamlReadArchive a(r, nullptr);
+  f.Serialize(&a);
   const auto note = [&](std::string_view key, bool given) {
     if (!given) c.defaulted.emplace_back(key);
   };
-  if (auto q = quat_from(r, "q_MI2_wxyz")) c.fusion.q_MI2 = *q;
-  else note("q_MI2_wxyz", false);
-  if (auto q = quat_from(r, "q_OI1_wxyz")) c.fusion.q_OI1 = *q;
-  else note("q_OI1_wxyz", false);
-  note("accel_bias_I1_m_s2", r.has("accel_bias_I1_m_s2"));
-  note("accel_bias_I2_m_s2", r.has("accel_bias_I2_m_s2"));
-  c.fusion.accel_bias_I1 = vec3_from(r, "accel_bias_I1_m_s2", Vec3::Zero());
-  c.fusion.accel_bias_I2 = vec3_from(r, "accel_bias_I2_m_s2", Vec3::Zero());
+  note("q_MI2_wxyz", f.q_MI2_wxyz.has_value());
+  note("q_OI1_wxyz", f.q_OI1_wxyz.has_value());
+  note("accel_bias_I1_m_s2", f.accel_bias_I1_m_s2.has_value());
+  note("accel_bias_I2_m_s2", f.accel_bias_I2_m_s2.has_value());
+  c.fusion.q_MI2 = f.q_MI2_wxyz.value_or(c.fusion.q_MI2);
+  c.fusion.q_OI1 = f.q_OI1_wxyz.value_or(c.fusion.q_OI1);
+  c.fusion.accel_bias_I1 = f.accel_bias_I1_m_s2.value_or(Vec3::Zero());
+  c.fusion.accel_bias_I2 = f.accel_bias_I2_m_s2.value_or(Vec3::Zero());
   if (from_calibrate) {
-    if (const auto known = r.maybe<bool>("q_OI1_fully_observable")) c.fusion.q_OI1_known = *known;
+    if (f.q_OI1_fully_observable) c.fusion.q_OI1_known = *f.q_OI1_fully_observable;
     return c;
   }
-  c.fusion.q_OI1_known = r.get<bool>("q_OI1_fully_observable", true);
-  c.tip_given = r.has("tip_offset_mm");
-  c.fusion.p_MT_M = vec3_from(r, "tip_offset_mm", c.fusion.p_MT_M, 1e-3);
+  c.fusion.q_OI1_known = f.q_OI1_fully_observable.value_or(true);
+  c.tip_given = f.tip_offset_mm.has_value();
+  if (f.tip_offset_mm) c.fusion.p_MT_M = *f.tip_offset_mm * 1e-3;
   if (c.tip_given && c.fusion.p_MT_M.norm() < 1e-6) r.fail_at("tip_offset_mm", "must not be zero");
-  c.rest_s = r.maybe<double>("rest_s", Range::at_least(0));
-  c.ots_orientation_sigma_deg = r.maybe<double>("ots_orientation_sigma_deg", Range::positive());
-  c.instrument_length_mm = r.maybe<double>("instrument_length_mm", Range::positive());
+  c.rest_s = f.rest_s;
+  c.ots_orientation_sigma_deg = f.ots_orientation_sigma_deg;
+  c.instrument_length_mm = f.instrument_length_mm;
   r.finish();
   return c;
 }
 
+ReplayCalibrationFile replay_calibration_file(const FusionCalibration& cal) {
+  ReplayCalibrationFile f;
+  f.q_MI2_wxyz = cal.q_MI2;
+  f.q_OI1_wxyz = cal.q_OI1;
+  f.accel_bias_I1_m_s2 = cal.accel_bias_I1;
+  f.accel_bias_I2_m_s2 = cal.accel_bias_I2;
+  f.tip_offset_mm = cal.p_MT_M * 1e3;
+  return f;
+}
+
 Json replay_calibration_keys(const FusionCalibration& cal) {
+  ReplayCalibrationFile f = replay_calibration_file(cal);
   Json c = Json::object();
-  c["q_MI2_wxyz"] = quat_json(cal.q_MI2);
-  c["q_OI1_wxyz"] = quat_json(cal.q_OI1);
-  c["accel_bias_I1_m_s2"] = vec_json(cal.accel_bias_I1);
-  c["accel_bias_I2_m_s2"] = vec_json(cal.accel_bias_I2);
-  c["tip_offset_mm"] = vec_json(cal.p_MT_M * 1e3);
+  JsonWriteArchive a(&c);
+  f.Serialize(&a);
   return c;
+}
+
+std::string replay_calibration_yaml(const ReplayCalibrationFile& file) {
+  ReplayCalibrationFile f = file;
+  YamlWriteArchive a;
+  f.Serialize(&a);
+  return a.str();
 }
 
 Vec3 load_pivot_tip(const std::filesystem::path& file) {

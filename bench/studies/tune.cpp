@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "bench/cli/cli_args.hpp"
+#include "bench/scenario/archive.hpp"
 #include "sim/sensors/rng.hpp"
 
 namespace otsimu::bench {
@@ -29,9 +30,9 @@ std::vector<std::string> all_tuning_key_names() {
   return out;
 }
 
-double NoiseTuning::*field_of(const std::string& key) {
+const NoiseTuningKey* field_of(const std::string& key) {
   for (const NoiseTuningKey& k : noise_tuning_keys())
-    if (key == k.name) return k.field;
+    if (key == k.name) return &k;
   return nullptr;
 }
 
@@ -68,18 +69,29 @@ NoiseTuning ParameterSpace::apply(const NoiseTuning& base, const Eigen::VectorXd
     throw std::invalid_argument("ParameterSpace::apply: " + std::to_string(x.size()) + " values for " +
                                 std::to_string(keys.size()) + " keys");
   NoiseTuning t = base;
-  for (std::size_t i = 0; i < keys.size(); ++i) t.*field_of(keys[i]) = std::exp(x[static_cast<Eigen::Index>(i)]);
+  for (std::size_t i = 0; i < keys.size(); ++i) field_of(keys[i])->of(t) = std::exp(x[static_cast<Eigen::Index>(i)]);
   return t;
 }
 
 Eigen::VectorXd ParameterSpace::to_log(const NoiseTuning& tuning) const {
   Eigen::VectorXd x(static_cast<Eigen::Index>(keys.size()));
-  for (std::size_t i = 0; i < keys.size(); ++i) x[static_cast<Eigen::Index>(i)] = std::log(tuning.*field_of(keys[i]));
+  for (std::size_t i = 0; i < keys.size(); ++i) x[static_cast<Eigen::Index>(i)] = std::log(field_of(keys[i])->of(tuning));
   return x;
 }
 
 std::vector<std::string> default_tuning_keys() {
   return {"gyro_noise_scale", "gyro_bias_rw_scale", "ots_orientation_scale"};
+}
+
+std::string tuned_yaml(const std::string& filter, const NoiseTuning& tuning, const ParameterSpace& space) {
+  const auto searched = [](std::string_view key, const void* keys) {
+    const auto& k = *static_cast<const std::vector<std::string>*>(keys);
+    return std::find(k.begin(), k.end(), key) != k.end();
+  };
+  NoiseTuning t = tuning;
+  YamlWriteArchive y(0, searched, &space.keys);
+  y.VisitMap("tuning", [&](YamlWriteArchive* a) { a->VisitMap(filter, [&](YamlWriteArchive* f) { t.Serialize(f); }); });
+  return y.str();
 }
 
 ParameterSpace make_parameter_space(const std::vector<std::string>& keys) {

@@ -80,6 +80,10 @@ std::vector<std::string> default_tuning_keys();
 // Throws std::invalid_argument for an unknown or repeated key, naming it and listing the valid
 // ones; an empty list gives default_tuning_keys().
 ParameterSpace make_parameter_space(const std::vector<std::string>& keys);
+// tuned.yaml's body, `tuning: {<filter>: {<key>: scale}}` with the searched keys (in
+// NoiseTuning::Serialize's order), numbers that read back exactly: what a scenario's top-level
+// `tuning:` reads.
+std::string tuned_yaml(const std::string& filter, const NoiseTuning& tuning, const ParameterSpace& space);
 
 // ----- the optimiser, on any batch objective ------------------------------------------------
 

@@ -22,6 +22,7 @@
 // one knob without re-deriving the others.
 #include <optional>
 
+#include "fusion/name_value.hpp"
 #include "fusion/types.hpp"
 
 namespace otsimu {
@@ -34,6 +35,19 @@ struct NoiseTuning {
   double accel_bias_rw_scale = 1.0;     // multiplies sigma_ba^2
   double ots_orientation_scale = 1.0;   // multiplies R_theta
   double ots_position_scale = 1.0;      // multiplies R_p
+
+  // The YAML keys (`tuning:` of a filter, tuned.yaml), in this order; a variance multiplier is > 0.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    const Range scale = Range::positive();
+    a->Visit(OTSIMU_NVP(gyro_noise_scale).in(scale));
+    a->Visit(OTSIMU_NVP(gyro_bias_rw_scale).in(scale));
+    a->Visit(OTSIMU_NVP(gyro_scale_rw_scale).in(scale));
+    a->Visit(OTSIMU_NVP(accel_noise_scale).in(scale));
+    a->Visit(OTSIMU_NVP(accel_bias_rw_scale).in(scale));
+    a->Visit(OTSIMU_NVP(ots_orientation_scale).in(scale));
+    a->Visit(OTSIMU_NVP(ots_position_scale).in(scale));
+  }
 };
 
 // Defaults: the paper's hardware (EBIMU-9DOFV2 gyro 0.05 deg/s at 100 Hz, i.e. 0.005 deg/s/sqrt(Hz);

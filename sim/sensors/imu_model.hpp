@@ -24,6 +24,7 @@
 #include <string_view>
 #include <vector>
 
+#include "fusion/name_value.hpp"
 #include "fusion/types.hpp"
 #include "sim/sensors/rng.hpp"
 #include "sim/sensors/truth.hpp"
@@ -60,6 +61,33 @@ struct TriadErrors {
   double range = kNoLimit;                  // saturation at +-range; infinity = none
   BiasChange bias_change;                   // deterministic drift since start-up
 };
+
+// The YAML keys of one triad (`imu.gyro`, `imu.accel`): the gyro in deg/s (as the paper and
+// datasheets state it), the accelerometer in m/s^2; stored in SI. A 3-vector may be written as one
+// number for all three axes. "No limit" (infinity) is written as 0 for the range and as -1 for the
+// times (a negative time: never).
+template <typename Archive>
+void serialize_triad(Archive* a, TriadErrors& e, bool gyro) {
+  const double u = gyro ? kRadPerDeg : 1.0;
+  const Range nonneg = Range::at_least(0);
+  const auto nv = [](const char* name, auto* value) { return MakeNameValue(name, value); };
+  a->Visit(nv(gyro ? "turn_on_bias_deg_s" : "turn_on_bias_m_s2", &e.turn_on_bias).unit(u).broadcast());
+  a->Visit(nv(gyro ? "turn_on_bias_sigma_deg_s" : "turn_on_bias_sigma_m_s2", &e.turn_on_bias_sigma)
+               .unit(u).broadcast().in(nonneg));
+  a->Visit(nv(gyro ? "bias_instability_deg_s" : "bias_instability_m_s2", &e.bias_instability_sigma)
+               .unit(u).broadcast().in(nonneg));
+  a->Visit(nv("bias_instability_tau_s", &e.bias_instability_tau_s).broadcast().in(Range::positive()));
+  a->Visit(nv("scale_factor", &e.scale_factor).broadcast().in(Range::between(-0.5, 0.5)));
+  a->Visit(nv("scale_factor_sigma", &e.scale_factor_sigma).broadcast().in(nonneg));
+  a->Visit(nv("misalignment_sigma_deg", &e.misalignment_sigma_rad).unit(kRadPerDeg, kDegPerRad).in(nonneg));
+  a->Visit(nv(gyro ? "quantisation_deg_s" : "quantisation_m_s2", &e.quantisation).unit(u).in(nonneg));
+  a->Visit(nv(gyro ? "range_deg_s" : "range_m_s2", &e.range).unit(u).none_as(0.0).in(nonneg));
+  a->Visit(nv(gyro ? "bias_step_deg_s" : "bias_step_m_s2", &e.bias_change.step).unit(u).broadcast());
+  a->Visit(nv("bias_step_time_s", &e.bias_change.step_time_s).none_as(-1.0));
+  a->Visit(nv(gyro ? "bias_ramp_deg_s2" : "bias_ramp_m_s3", &e.bias_change.ramp_rate).unit(u).broadcast());
+  a->Visit(nv("bias_ramp_start_s", &e.bias_change.ramp_start_s).in(nonneg));
+  a->Visit(nv("bias_ramp_end_s", &e.bias_change.ramp_end_s).none_as(-1.0));
+}
 
 // Defaults: the paper's EBIMU-9DOFV2 where it says something (100 Hz; gyro 0.05 deg/s at
 // 100 Hz), an InvenSense MPU-9250-class consumer MEMS datasheet elsewhere (EBIMU-class boards
@@ -105,6 +133,23 @@ struct ImuParams {
   // Throws std::invalid_argument naming the field and value when a figure is out of range
   // (negative sigma, rate <= 0, tau <= 0, non-zero misalignment diagonal, range <= 0, NaN, ...).
   void validate() const;
+
+  // The YAML keys (scenario `imu:`, `imu1:`, `imu2:`; Kalibr's names for the densities), SI units
+  // but for the clock in ms. The rate at most 10 kHz: what the simulator samples from its truth.
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    const Range nonneg = Range::at_least(0);
+    a->Visit(OTSIMU_NVP(rate_hz).in(Range::above_up_to(0, 10000)));
+    a->Visit(OTSIMU_NVP(gyroscope_noise_density).in(nonneg));
+    a->Visit(OTSIMU_NVP(gyroscope_random_walk).in(nonneg));
+    a->Visit(OTSIMU_NVP(accelerometer_noise_density).in(nonneg));
+    a->Visit(OTSIMU_NVP(accelerometer_random_walk).in(nonneg));
+    a->Visit(OTSIMU_NVP(average_over_interval));
+    a->Visit(MakeNameValue("clock_offset_ms", &clock_offset_s).unit(1e-3, 1e3).in(Range::between(-1000, 1000)));
+    a->Visit(MakeNameValue("timestamp_jitter_ms", &timestamp_jitter_s).unit(1e-3, 1e3).in(Range::between(0, 100)));
+    a->VisitMap("gyro", [&](auto* g) { serialize_triad(g, gyro, true); });
+    a->VisitMap("accel", [&](auto* g) { serialize_triad(g, accel, false); });
+  }
 };
 
 // What was drawn at turn-on for one run: the sensor's true errors (for tests and reports).
