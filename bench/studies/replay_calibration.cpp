@@ -29,13 +29,13 @@ ReplayCalibration load_replay_calibration(const std::filesystem::path& file) {
   note("accel_bias_I2_m_s2", f.accel_bias_I2_m_s2.has_value());
   c.fusion.q_MI2 = f.q_MI2_wxyz.value_or(c.fusion.q_MI2);
   c.fusion.q_OI1 = f.q_OI1_wxyz.value_or(c.fusion.q_OI1);
-  c.fusion.accel_bias_I1 = f.accel_bias_I1_m_s2.value_or(Vec3::Zero());
-  c.fusion.accel_bias_I2 = f.accel_bias_I2_m_s2.value_or(Vec3::Zero());
+  c.fusion.accel_bias_I1 = f.accel_bias_I1_m_s2.value_or(c.fusion.accel_bias_I1);
+  c.fusion.accel_bias_I2 = f.accel_bias_I2_m_s2.value_or(c.fusion.accel_bias_I2);
   if (from_calibrate) {
     if (f.q_OI1_fully_observable) c.fusion.q_OI1_known = *f.q_OI1_fully_observable;
     return c;
   }
-  c.fusion.q_OI1_known = f.q_OI1_fully_observable.value_or(true);
+  c.fusion.q_OI1_known = f.q_OI1_fully_observable.value_or(c.fusion.q_OI1_known);
   c.tip_given = f.tip_offset_mm.has_value();
   if (f.tip_offset_mm) c.fusion.p_MT_M = *f.tip_offset_mm * 1e-3;
   if (c.tip_given && c.fusion.p_MT_M.norm() < 1e-6) r.fail_at("tip_offset_mm", "must not be zero");

@@ -113,9 +113,10 @@ TEST_CASE("One field list: read and echoed by the same list", "[field_list]") {
   CHECK(p.windows[0] == std::pair<double, double>(1.0, 2.0));
   CHECK(p.tuning.gyro_noise_scale == 3.0);
   // The echo: every key in the list's order, defaults included, in the written units.
-  CHECK(echo.dump(0) == json_of(p).dump(0));
-  CHECK(echo.dump(0).find("\"delay_ms\":4") != std::string::npos);
-  CHECK(echo.dump(0).find("\"count\":3") != std::string::npos);
+  CHECK(echo == json_of(p));
+  CHECK(echo["delay_ms"] == Json(4.0));
+  CHECK(echo["count"] == Json(3));
+  CHECK(echo["mode"] == Json("fast"));
 }
 
 TEST_CASE("One field list: what the YAML writer writes reads back equal", "[field_list]") {
@@ -158,10 +159,10 @@ TEST_CASE("One field list: a default only in the initialiser", "[field_list]") {
   CHECK(text.find("  range_deg_s: ") != std::string::npos);
   CHECK(text.find("bias_step_time_s: -1\n") != std::string::npos);
   // A scenario's FilterSpec and OtsSpec the same way.
-  CHECK(json_of(read<bench::OtsSpec>(yaml_of(bench::OtsSpec{}))).dump(0) == json_of(bench::OtsSpec{}).dump(0));
+  CHECK(json_of(read<bench::OtsSpec>(yaml_of(bench::OtsSpec{}))) == json_of(bench::OtsSpec{}));
   bench::FilterSpec eskf;
   eskf.name = "eskf";
-  CHECK(json_of(read<bench::FilterSpec>(yaml_of(eskf))).dump(0) == json_of(eskf).dump(0));
+  CHECK(json_of(read<bench::FilterSpec>(yaml_of(eskf))) == json_of(eskf));
   CHECK(yaml_of(eskf).find("robust_probability") == std::string::npos);  // unset: not written
 }
 
