@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "bench/report/plot.hpp"
+#include "bench/scenario/scenario.hpp"
 
 namespace otsimu::bench {
 namespace {
@@ -107,10 +108,11 @@ Json allan_json(const AllanStudy& s) {
   return j;
 }
 
-// Numbers as an ostream writes them by default (%g).
+// Written through KalibrImu's field list (the keys the scenario loader reads), 6 digits.
 std::string kalibr_imu_yaml(const AllanStudy& s, const std::string& rostopic) {
   std::string y = fmt::format("# Kalibr IMU noise model, `otsimu allan {}` ({:g} s at {:g} Hz; the largest axis of each sensor)\n",
                               s.file, s.duration_s, s.rate_hz);
+  KalibrImu kalibr;
   for (const auto& [sensor, key] : kKalibrSensors) {
     const auto n = worst(s, sensor, &ch::AllanNoiseFit::white_density);
     const auto k = worst(s, sensor, &ch::AllanNoiseFit::random_walk);
@@ -118,12 +120,12 @@ std::string kalibr_imu_yaml(const AllanStudy& s, const std::string& rostopic) {
       y += fmt::format("# {}_*: not measured in this file\n", key);
       continue;
     }
-    y += fmt::format("{}_noise_density: {:g}   # [{}/sqrt(Hz)]\n", key, *n, sensor == "gyro" ? "rad/s" : "m/s^2");
-    y += fmt::format("{}_random_walk: {:g}   # [{}/sqrt(Hz)]\n", key, *k, sensor == "gyro" ? "rad/s^2" : "m/s^3");
+    (sensor == "gyro" ? kalibr.gyroscope_noise_density : kalibr.accelerometer_noise_density) = *n;
+    (sensor == "gyro" ? kalibr.gyroscope_random_walk : kalibr.accelerometer_random_walk) = *k;
   }
-  y += fmt::format("rostopic: {}\n", rostopic);
-  y += fmt::format("update_rate: {:g}\n", s.rate_hz);
-  return y;
+  kalibr.rostopic = rostopic;
+  kalibr.update_rate = s.rate_hz;
+  return y + bench::kalibr_imu_yaml(kalibr, 6);
 }
 
 void plot_allan(const AllanStudy& s, const std::filesystem::path& path, plot::FigureFormat format) {

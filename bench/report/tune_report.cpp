@@ -26,7 +26,7 @@ Json tuning_json(const ParameterSpace& space, const NoiseTuning& t) {
   Json j = Json::object();
   for (const std::string& k : space.keys)
     for (const NoiseTuningKey& nk : noise_tuning_keys())
-      if (k == nk.name) j[k] = t.*nk.field;
+      if (k == nk.name) j[k] = nk.of(t);
   return j;
 }
 
@@ -113,10 +113,7 @@ std::string tuned_yaml(const TuneProblem& problem, const TuneResult& r, const st
                      num(r.holdout_before->objective), num(r.holdout_after->objective),
                      num(r.holdout_formula->objective));
   y += fmt::format("# use: `include: tuned.yaml` in a scenario; applies to every `{}` in its filters\n", o.filter);
-  y += fmt::format("tuning:\n  {}:\n", o.filter);
-  const Json t = tuning_json(problem.space(), best.tuning);
-  for (const auto& [k, v] : t.items()) y += fmt::format("    {}: {}\n", k, json_number(v.get<double>()));
-  return y;
+  return y + bench::tuned_yaml(o.filter, best.tuning, problem.space());
 }
 
 Json tune_json(const TuneProblem& problem, const TuneResult& r, const std::string& command) {
