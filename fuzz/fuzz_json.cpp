@@ -13,13 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   for (const bool pretty : {false, true}) {
-    std::string text;
-    try {
-      text = pretty ? json_pretty(j) : json_compact(j);
-    } catch (const JsonWriteError& e) {
-      std::fprintf(stderr, "%s\n", e.what());
-      fuzz::finding("a parsed document that cannot be written");
-    }
+    const std::string text = pretty ? json_pretty(j) : json_compact(j);
     Json back;
     try {
       back = parse_json(text, "dump");

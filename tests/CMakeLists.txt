@@ -162,6 +162,13 @@ if(TARGET otsimu)
       $<TARGET_FILE:otsimu> ${CMAKE_CURRENT_BINARY_DIR}/cli_sanity ${case})
     set_tests_properties(cli.replay_sanity_${case} PROPERTIES LABELS unit)
   endforeach()
+  # A scenario whose file name is not UTF-8 (Latin-1 "caf\xe9.yaml") runs, and its summary.json
+  # names it with U+FFFD: the results of a finished run are never lost over a name.
+  add_test(NAME cli.non_utf8_scenario_name COMMAND sh -c [=[
+    d=$(mktemp -d) && trap 'rm -rf "$d"' EXIT && f="$d/$(printf 'caf\351').yaml" && cp "$2" "$f" &&
+    "$1" bench "$f" --runs 2 --quiet --no-plots --out "$d/out" > /dev/null &&
+    grep -q "$(printf 'caf\357\277\275').yaml" "$d/out/summary.json"]=] sh $<TARGET_FILE:otsimu> ${data}/sweep_small.yaml)
+  set_tests_properties(cli.non_utf8_scenario_name PROPERTIES LABELS unit)
   # Hostile input (tests/cli/hostile.sh): exit 2 naming file and cause, fast, nothing written.
   foreach(case alias_cycle_bench alias_cycle_simulate alias_cycle_calibration billion_laughs deep_nesting
           scenario_dev_zero include_dev_zero include_passwd scenario_100mb second_document scenario_symlink_loop

@@ -183,47 +183,10 @@ class StrictBuilder {
   Json* member_ = nullptr;
 };
 
-// Where the first string or key that is not UTF-8 is, as a JSON pointer (RFC 6901), and what
-// nlohmann says of its bytes; empty if there is none.
-std::string find_bad_utf8(const Json& j, const Json::json_pointer& at) {
-  const auto check = [](const std::string& s) -> std::string {
-    try {
-      (void)Json(s).dump();
-      return "";
-    } catch (const Json::type_error& e) {
-      return json_error_text(e);  // "invalid UTF-8 byte at index 1: 0xFF"
-    }
-  };
-  std::string where = "the top level";
-  if (!at.empty()) where.assign(1, '"').append(at.to_string()).append(1, '"');
-  if (j.is_string()) {
-    const std::string why = check(j.get_ref<const std::string&>());
-    return why.empty() ? "" : "the string at " + where + " is not UTF-8 (" + why + ")";
-  }
-  if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i) {
-      std::string found = find_bad_utf8(j[i], at / i);
-      if (!found.empty()) return found;
-    }
-  } else if (j.is_object()) {
-    for (const auto& [key, value] : j.items()) {
-      const std::string why = check(key);
-      if (!why.empty()) return "a key of the object at " + where + " is not UTF-8 (" + why + ")";
-      std::string found = find_bad_utf8(value, at / key);
-      if (!found.empty()) return found;
-    }
-  }
-  return "";
-}
-
+// Bytes that are not UTF-8 (a file name in Latin-1, say) are written as U+FFFD: the document stays
+// valid JSON and a finished run's results are never lost over a name.
 std::string dump_checked(const Json& j, int indent) {
-  try {
-    return j.dump(indent, ' ', false, Json::error_handler_t::strict);
-  } catch (const Json::type_error& e) {
-    if (e.id != 316) throw;
-    std::string where = find_bad_utf8(j, Json::json_pointer());
-    throw JsonWriteError("cannot write JSON: " + (where.empty() ? std::string(e.what()) : where));
-  }
+  return j.dump(indent, ' ', false, Json::error_handler_t::replace);
 }
 
 }  // namespace

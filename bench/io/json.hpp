@@ -16,8 +16,8 @@
 // to the same double (integral ones with ".0"); NaN and infinities are written as null.
 //
 // Read with parse_json / load_json_file, not Json::parse (which accepts duplicate keys), and
-// write with json_pretty / json_compact, not j.dump() (whose error on a string that is not UTF-8
-// names no place). In a document read from a file, index arrays with at(i): operator[] does not
+// write with json_pretty / json_compact, not j.dump() (which throws on a string that is not
+// UTF-8; they write U+FFFD for its bad bytes). In a document read from a file, index arrays with at(i): operator[] does not
 // check bounds.
 #include <filesystem>
 #include <stdexcept>
@@ -45,12 +45,6 @@ class JsonParseError : public std::runtime_error {
   int line_;
   int column_;
   std::string message_;
-};
-
-// A document that cannot be written as JSON text: a string or key that is not UTF-8.
-class JsonWriteError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
 };
 
 // Strict RFC 8259 parsing: no comments, no trailing commas, no NaN, no byte order mark, no

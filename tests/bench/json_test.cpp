@@ -1,6 +1,6 @@
 // What of bench/io/json.hpp is otsimu's own around nlohmann::ordered_json: the strict reader
 // (positions, duplicate keys, UTF-8, depth), load_json_file's caps, and the writers' guarantees
-// (exact numbers, null for non-finite, key order, a clear error for strings that are not UTF-8).
+// (exact numbers, null for non-finite, key order, U+FFFD for bytes that are not UTF-8).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -191,16 +191,18 @@ TEST_CASE("Objects keep insertion order and the pretty text has a 2-space indent
   CHECK(json_find(Json(1), "runs") == nullptr);
 }
 
-TEST_CASE("A string that is not UTF-8 is a write error naming where", "[json]") {
+TEST_CASE("Bytes that are not UTF-8 are written as U+FFFD and the text stays valid JSON", "[json]") {
+  // A file name in Latin-1 must not lose a finished run's results.
   Json j = Json::object();
   j["scenarios"][0]["file"] = std::string("a\xff" "b.csv");
-  CHECK_THROWS_WITH(json_pretty(j), "cannot write JSON: the string at \"/scenarios/0/file\" is not UTF-8 "
-                                    "(invalid UTF-8 byte at index 1: 0xFF)");
-  CHECK_THROWS_AS(json_compact(j), JsonWriteError);
-  Json k = Json::object();
-  k["o"][std::string("k\xc3")] = 1;
-  CHECK_THROWS_WITH(json_compact(k), "cannot write JSON: a key of the object at \"/o\" is not UTF-8 "
-                                     "(incomplete UTF-8 string; last byte: 0xC3)");
+  j["o"][std::string("k\xc3")] = 1;
+  for (const std::string& text : {json_pretty(j), json_compact(j)}) {
+    CHECK(text.find("a\xEF\xBF\xBD" "b.csv") != std::string::npos);
+    CHECK(text.find("\"k\xEF\xBF\xBD\"") != std::string::npos);
+    CHECK(text.find('\xff') == std::string::npos);
+    const Json back = parse_json(text, "written");
+    CHECK(back.at("scenarios").at(0).at("file") == "a\xEF\xBF\xBD" "b.csv");
+  }
   // Valid sequences of 2, 3 and 4 bytes are written as they are; control characters escaped.
   const std::string ok = "\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80";
   CHECK(json_compact(Json(ok)) == "\"" + ok + "\"");
