@@ -9,6 +9,23 @@
 
 #include "bench/report/plot_detail.hpp"
 
+// Under LeakSanitizer: fontconfig keeps its configuration and pattern caches for the life of the
+// process and never frees them (652 bytes in 7 blocks per process, all inside libfontconfig), and
+// cairo 1.16's SVG backend loses 8 small blocks of its own on a run that writes SVG figures (PNG
+// and PDF runs leak nothing: `otsimu bench tests/cli/data/sweep_small.yaml --figures F` under ASan).
+// They are the libraries', not ours (every cairo object here is owned by a unique_ptr): suppressed
+// by LSan's own hook, so every executable that draws text carries it and needs no environment.
+#if defined(__SANITIZE_ADDRESS__)
+#define OTSIMU_LSAN_HOOK 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OTSIMU_LSAN_HOOK 1
+#endif
+#endif
+#ifdef OTSIMU_LSAN_HOOK
+extern "C" const char* __lsan_default_suppressions() { return "leak:libfontconfig.so\nleak:libcairo.so\n"; }
+#endif
+
 namespace otsimu::plot {
 namespace detail {
 
