@@ -1,165 +1,16 @@
 // otsimu replay: a user's recording through the filters, occlusion injected by time windows,
 // the same summary.json / runs.csv / plots as `otsimu bench`.
-#include <charconv>
-#include <cmath>
 #include <iostream>
-#include <sstream>
-
-#include <fmt/format.h>
 
 #include "bench/cli/cli_common.hpp"
+#include "bench/cli/replay_setup.hpp"
 #include "bench/io/json.hpp"
 #include "bench/io/output_dir.hpp"
-#include "bench/io/hdf5_recording.hpp"
-#include "fusion/calibration/static_detection.hpp"
 #include "bench/studies/replay.hpp"
 #include "bench/report/replay_report.hpp"
 #include "bench/report/report.hpp"
-#include "fusion/filters/filters.hpp"
 
 namespace otsimu::cli {
-namespace {
-
-bool parse_number(std::string_view s, double& v) {
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return !s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
-}
-
-// "START:END" in seconds, START < END.
-std::optional<std::pair<double, double>> parse_window(std::string_view text) {
-  const std::size_t c = text.find(':');
-  double a = 0, b = 0;
-  if (c == std::string_view::npos || !parse_number(text.substr(0, c), a) || !parse_number(text.substr(c + 1), b) ||
-      !(a >= 0) || !(b > a))
-    return std::nullopt;
-  return std::make_pair(a, b);
-}
-
-std::string window_problem(std::string_view v) {
-  return parse_window(v) ? "" : "expects START:END in seconds from the recording's start, 0 <= START < END";
-}
-
-std::string filter_problem(std::string_view v) {
-  std::size_t start = 0;
-  while (start <= v.size()) {
-    const std::size_t end = std::min(v.find(',', start), v.size());
-    const std::string_view name = v.substr(start, end - start);
-    if (std::find(kFilterNames.begin(), kFilterNames.end(), name) == kFilterNames.end())
-      return "expects filter names from {paper, eskf, gyro}, separated by commas";
-    start = end + 1;
-  }
-  return "";
-}
-
-std::vector<std::string> split_names(const std::string& v) {
-  std::vector<std::string> out;
-  std::stringstream ss(v);
-  for (std::string x; std::getline(ss, x, ',');) out.push_back(x);
-  return out;
-}
-
-// "N:L:V": N windows of L s, each after V s visible.
-std::optional<bench::WindowPlacement> parse_placement(std::string_view text) {
-  bench::WindowPlacement p;
-  const std::size_t a = text.find(':'), b = a == std::string_view::npos ? a : text.find(':', a + 1);
-  double n = 0;
-  if (b == std::string_view::npos || !parse_number(text.substr(0, a), n) || !parse_number(text.substr(a + 1, b - a - 1), p.length_s) ||
-      !parse_number(text.substr(b + 1), p.min_visible_s) || !(n >= 1) || n != std::floor(n) || n > 1000 ||
-      !(p.length_s > 0) || !(p.min_visible_s >= 0))
-    return std::nullopt;
-  p.count = static_cast<int>(n);
-  return p;
-}
-
-// "X" (all three axes) or "X,Y,Z".
-std::optional<Vec3> parse_vec3(std::string_view text) {
-  std::vector<double> v;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t end = std::min(text.find(',', start), text.size());
-    double x = 0;
-    if (!parse_number(text.substr(start, end - start), x)) return std::nullopt;
-    v.push_back(x);
-    start = end + 1;
-  }
-  if (v.size() == 1) return Vec3::Constant(v[0]);
-  if (v.size() == 3) return Vec3(v[0], v[1], v[2]);
-  return std::nullopt;
-}
-
-// The motion calibration's settings and the filters' OTS noise, from the first source that has it;
-// returns that source.
-std::string ots_noise_settings(const Args& args, const bench::ReplayCalibration& cal, const bench::Recording& rec,
-                               TimeNs rest_end, bench::ReplaySettings& set) {
-  std::string ots_noise_source;
-  const bool motion = args.get("motion-calibration") == "on";
-  set.motion_calibration = motion;
-  if (!motion)
-    for (const char* key : {"time-offset", "gyro-map", "ots-noise-floor-deg"})
-      if (args.has(key))
-        throw UsageError(std::string("otsimu replay: --") + key + " is part of the motion calibration, which --motion-calibration off turns off");
-  if (args.has("time-offset")) set.motion.given_offset_s = args.get_double("time-offset") * 1e-3;
-  set.motion.gyro_map = args.get("gyro-map") == "on";
-  set.motion.ots_noise_floor_rad = args.get_double("ots-noise-floor-deg") * kRadPerDeg;
-  if (args.has("ots-noise-deg") || cal.ots_orientation_sigma_deg) {
-    const double sigma = (args.has("ots-noise-deg") ? args.get_double("ots-noise-deg") : *cal.ots_orientation_sigma_deg) * kRadPerDeg;
-    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
-    ots_noise_source = args.has("ots-noise-deg") ? "--ots-noise-deg" : "calibration file";
-    set.motion.ots_noise = false;
-  } else if (args.has("sensors") && set.sensors.ots.model == bench::OtsSpec::Model::kPose) {
-    const double sigma = set.sensors.ots.orientation_noise_deg * kRadPerDeg;
-    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
-    ots_noise_source = "--sensors (pose model)";
-    set.motion.ots_noise = false;
-  } else if (motion) {
-    ots_noise_source = "estimated from the visible motion";
-  } else if (const auto cov = bench::ots_orientation_cov_at_rest(rec.stream, rec.t0_ns, rest_end)) {
-    set.ots_cov_theta_O = *cov;
-    ots_noise_source = "estimated over the start-up rest (too small in motion on a real rig)";
-  } else {
-    ots_noise_source = "default 0.12 deg (too few frames in the rest to estimate it)";
-    std::cerr << "otsimu replay: warning: OTS noise: " << ots_noise_source << "\n";
-  }
-  return ots_noise_source;
-}
-
-// The calibration files (into `cal`), the sensors, the filters and the OTS rate of the command line.
-bench::ReplaySettings replay_settings(const Args& args, bench::ReplayCalibration& cal) {
-  if (args.has("calibration")) cal = bench::load_replay_calibration(args.get("calibration"));
-  if (args.has("tip")) {
-    cal.fusion.p_MT_M = bench::load_pivot_tip(args.get("tip"));
-    cal.tip_given = true;
-  }
-  bench::ReplaySettings set;
-  if (args.has("sensors")) set.sensors = bench::load_scenario(args.get("sensors")).front();
-  if (args.has("imu-params")) {
-    const bench::KalibrImu k = bench::load_kalibr_imu(args.get("imu-params"));
-    bench::apply_kalibr_imu(k, set.sensors.imu1);
-    bench::apply_kalibr_imu(k, set.sensors.imu2);
-    if (k.gyroscope_random_walk && *k.gyroscope_random_walk == 0)
-      std::cerr << "otsimu replay: warning: " << args.get("imu-params")
-                << ": gyroscope_random_walk is 0: the filters will take the gyro bias as constant and stop learning it "
-                   "(an Allan deviation over too short a record reads 0; use a longer still recording or a datasheet value)\n";
-  }
-  std::vector<bench::FilterSpec> specs;
-  for (const std::string& name : split_names(args.get("filter"))) {
-    bench::FilterSpec spec;
-    spec.name = name;
-    for (const bench::FilterSpec& f : set.sensors.filters)
-      if (f.name == name) spec = f;  // the scenario's tuning for it
-    specs.push_back(spec);
-  }
-  set.sensors.filters = specs;
-  set.calibration = cal.fusion;
-  set.tip_dir_M = cal.fusion.p_MT_M;
-  set.instrument_length_m = cal.instrument_length_mm ? *cal.instrument_length_mm * 1e-3
-                            : cal.tip_given          ? cal.fusion.p_MT_M.norm()
-                                                     : set.sensors.instrument_length_mm * 1e-3;
-  if (args.has("ots-rate")) set.ots_rate_hz = args.get_double("ots-rate");
-  return set;
-}
-
-}  // namespace
 
 void add_replay(Cli& cmds) {
   CLI::App& c = cmds.add("replay", "Run the filters on a recording, with occlusion injected by time windows", run_replay);
@@ -177,40 +28,7 @@ void add_replay(Cli& cmds) {
       "Writes summary.json, runs.csv and plots/*.png into --out (all or nothing), as `otsimu bench`.\n"
       "Times are seconds from the recording's first sample. The filters start after the start-up rest\n"
       "(--rest, or rest_s of --calibration, else 5 s), whose mean IMU2 rate is the initial gyro bias.");
-  c.add_option("--imu", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns")->type_name("FILE");
-  c.add_option("--imu1", "IMU1 (on the OTS) as CSV with the same --imu-columns")->type_name("FILE");
-  c.add_option("--ots", "OTS poses of the marker, in --format")->type_name("FILE");
-  c.add_option("--hdf5", "instead of --imu/--ots: one HDF5 file with both streams (e.g. a BROAD trial)")->type_name("FILE");
-  c.add_option("--hdf5-layout", "its dataset names: 'broad', or gyro=D,accel=D,quat=D[:xyzw],pos=D,movement=D,rate=ATTR")->type_name("SPEC")->default_str("broad");
-  c.add_option("--truth", "independent reference orientation, in --format (otsimu: truth.csv)")->type_name("FILE");
-  c.add_option("--format", "layout of --ots and --truth")->type_name("NAME")->check(choices({"otsimu", "csv", "poses"}))->default_str("otsimu");
-  c.add_option("--imu-columns", "column mapping of a generic IMU CSV (grammar in scenarios/README.md)")->type_name("SPEC");
-  c.add_option("--ots-columns", "column mapping of a generic OTS CSV (--format csv)")->type_name("SPEC");
-  c.add_option("--truth-columns", "column mapping of a generic truth CSV (default: --ots-columns)")->type_name("SPEC");
-  c.add_option("--calibration", "R_MI2, R_OI1, accelerometer biases, tip, rest (YAML; or calibrate's calibration.json)")->type_name("FILE");
-  c.add_option("--tip", "pivot.yaml of `otsimu pivot` (tip offset for the tip error)")->type_name("FILE");
-  c.add_option("--rest", "start-up rest from the recording's start [s], or auto: the still start found from the data")->type_name("S|auto")->check(check([](std::string_view v) {
-        double x = 0;
-        return v == "auto" || (parse_number(v, x) && x >= 0) ? "" : "expects seconds >= 0 or 'auto'";
-      }));
-  c.add_option("--sensors", "a scenario describing the sensors and filter tuning (imu, ots, filters)")->type_name("SCENARIO");
-  c.add_option("--imu-params", "Kalibr imu.yaml with the IMU noise densities (e.g. from `otsimu allan`)")->type_name("FILE");
-  c.add_option("--ots-noise-deg", "the filters' OTS orientation noise, 1 sigma per axis [deg]")->type_name("SIGMA")->check(number(0, 90, true));
-  c.add_option("--filter", "filters to run")->type_name("NAME[,NAME]")->required()->check(check(filter_problem));
-  repeated(c.add_option("--occlude", "occlusion window [s]; repeat for more")->type_name("START:END"))->check(check(window_problem));
-  c.add_option("--windows", "instead of --occlude: N windows of L s during movement, each after at least V s visible")->type_name("N:L:V")->check(check([](std::string_view v) { return parse_placement(v) ? "" : "expects N:L:V (N >= 1 windows, L > 0 s, V >= 0 s)"; }));
-  c.add_option("--ots-rate", "thin the OTS stream to a tracker's rate; the full-rate frames left out become the reference")->type_name("HZ")->check(number(0, 1e5, true));
-  c.add_option("--motion-calibration", "estimate the IMU-OTS time offset, R_MI2 and the gyro's scale / non-orthogonality and the OTS noise from the "
-           "visible motion, and apply them")->type_name("on|off")->check(choices({"on", "off"}))->default_str("on");
-  c.add_option("--gyro-map", "with the motion calibration: estimate and apply R_MI2 and the gyro's scale / non-orthogonality")->type_name("on|off")->check(choices({"on", "off"}))->default_str("on");
-  c.add_option("--time-offset", "the IMU-OTS time offset instead of its estimate [ms] (IMU stamp = OTS stamp + offset)")->type_name("MS")->check(number());
-  c.add_option("--ots-noise-floor-deg", "the OTS noise estimated from motion is never below this [deg]")->type_name("SIGMA")->check(number(0, 90, true))->default_str("0.01");
-  c.add_option("--inject-bias-step", "fault: add this gyro bias (per axis, or one value for all) from --inject-from on")->type_name("DEG_S[,Y,Z]")->check(check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s"; }));
-  c.add_option("--inject-bias-ramp", "fault: add a gyro bias growing at this rate from --inject-from on")->type_name("DEG_S2[,Y,Z]")->check(check([](std::string_view v) { return parse_vec3(v) ? "" : "expects X or X,Y,Z in deg/s^2"; }));
-  c.add_option("--inject-dropouts", "fault: hide each visible OTS frame after --inject-from with probability P")->type_name("P")->check(number(0, 1));
-  c.add_option("--inject-from", "when the faults start [s from the recording's start] (default: the end of the rest)")->type_name("S")->check(number(0));
-  c.add_option("--seed", "seed of the injected drop-outs")->type_name("N")->check(integer(0))->default_str("1");
-  c.add_option("--max-bad-fraction", "reject a file when more of its rows than this are bad")->type_name("F")->check(number(0, 1))->default_str("0.5");
+  add_replay_options(c);
   c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
   flag(c, "--no-plots", "skip the figures");
   add_figures_option(c);
@@ -224,155 +42,28 @@ void add_replay(Cli& cmds) {
            "      --ots poses.txt --format poses --calibration cal.yaml --filter eskf --occlude 30:40 --out out/r");
 }
 
-namespace {
-
-// --imu/--ots, and what each column mapping applies to.
-bench::RecordingFiles recording_files(const Args& args) {
-  bench::RecordingFiles files;
-  files.read.max_bad_fraction = args.get_double("max-bad-fraction");
-  if (args.has("hdf5")) {
-    for (const char* key : {"imu", "ots", "imu1", "truth", "imu-columns", "ots-columns", "truth-columns", "format"})
-      if (args.has(key))
-        throw UsageError(std::string("otsimu replay: --hdf5 holds both streams: --") + key + " cannot go with it");
-    files.hdf5 = args.get("hdf5");
-    files.hdf5_layout = args.get("hdf5-layout");
-    recording::Hdf5Layout::parse(files.hdf5_layout);  // a bad layout before anything is read
-    return files;
-  }
-  if (args.has("hdf5-layout")) throw UsageError("otsimu replay: --hdf5-layout describes --hdf5 FILE, which is not given");
-  if (!args.has("imu") || !args.has("ots"))
-    throw UsageError("otsimu replay: give the recording as --imu FILE and --ots FILE, or as --hdf5 FILE");
-  files.imu = args.get("imu");
-  if (args.has("imu-columns")) files.imu_columns = recording::ColumnMapping::parse(args.get("imu-columns"));
-  if (args.has("imu1")) {
-    if (!files.imu_columns) throw UsageError("otsimu replay: --imu1 needs --imu-columns (otsimu's imu.csv holds both IMUs)");
-    files.imu1 = args.get("imu1");
-  }
-  files.ots = args.get("ots");
-  const std::string format = args.get("format");
-  files.ots_format = format == "csv" ? bench::PoseFileFormat::kCsv
-                     : format == "poses" ? bench::PoseFileFormat::kPoses
-                                         : bench::PoseFileFormat::kOtsimu;
-  // A mapping that the chosen format would ignore is an error, not a silent default.
-  for (const char* key : {"ots-columns", "truth-columns"})
-    if (args.has(key) && files.ots_format != bench::PoseFileFormat::kCsv)
-      throw UsageError(std::string("otsimu replay: --") + key + " describes a generic CSV: it needs --format csv (now --format " +
-                       format + ")");
-  if (args.has("ots-columns")) files.ots_columns = recording::ColumnMapping::parse(args.get("ots-columns"));
-  if (args.has("truth-columns")) files.truth_columns = recording::ColumnMapping::parse(args.get("truth-columns"));
-  if (files.ots_format == bench::PoseFileFormat::kCsv && !files.ots_columns)
-    throw UsageError("otsimu replay: --format csv needs --ots-columns SPEC");
-  if (args.has("truth")) files.truth = args.get("truth");
-  return files;
-}
-
-bench::FaultInjection fault_injection(const Args& args, TimeNs default_from_ns, TimeNs t0_ns) {
-  bench::FaultInjection f;
-  if (args.has("inject-bias-step")) f.bias_step_rad_s = *parse_vec3(args.get("inject-bias-step")) * kRadPerDeg;
-  if (args.has("inject-bias-ramp")) f.bias_ramp_rad_s2 = *parse_vec3(args.get("inject-bias-ramp")) * kRadPerDeg;
-  if (args.has("inject-dropouts")) f.dropout_probability = args.get_double("inject-dropouts");
-  f.at_ns = args.has("inject-from") ? t0_ns + s_to_ns(args.get_double("inject-from")) : default_from_ns;
-  f.seed = static_cast<std::uint64_t>(args.get_int("seed"));
-  return f;
-}
-
-}  // namespace
-
 int run_replay(const Args& args) {
+  const std::string cmd = "otsimu replay";
   // Everything that can be wrong with the inputs is found before --out is touched.
-  if (args.has("occlude") == args.has("windows"))
-    throw UsageError("otsimu replay: give the occlusion as --occlude START:END (repeatable) or as --windows N:L:V, one of them");
-  std::vector<std::pair<double, double>> windows;
-  for (const std::string& w : args.get_all("occlude")) windows.push_back(*parse_window(w));
-  const bench::RecordingFiles files = recording_files(args);
-
-  bench::ReplayCalibration cal;
-  bench::ReplaySettings set = replay_settings(args, cal);
-
-  const bench::Recording rec = bench::read_recording(files);
-  for (const recording::ReadReport& r : rec.reports)
-    if (r.skipped_rows() > 0)
-      std::cerr << "otsimu replay: " << r.source << ": skipped " << r.skipped_rows() << " of " << r.data_rows
-                << " rows:\n  " << [&] {
-                     std::string s = r.summary();
-                     for (std::size_t p = s.find('\n'); p != std::string::npos; p = s.find('\n', p + 3)) s.replace(p, 1, "\n  ");
-                     return s;
-                   }() << "\n";
-
-  // The start-up rest: given, from the calibration file, found in the data, or 5 s.
-  std::string rest_source;
-  if (args.has("rest") && args.get("rest") == "auto") {
-    const bench::RestDetection r = bench::detect_startup_rest(rec.stream);
-    set.rest_s = ns_to_s(r.end_ns - rec.t0_ns);
-    rest_source = "found in the data (gyro and accelerometer still)";
-  } else if (args.has("rest")) {
-    set.rest_s = std::stod(args.get("rest"));
-    rest_source = "--rest";
-  } else {
-    set.rest_s = cal.rest_s.value_or(5.0);
-    rest_source = cal.rest_s ? "calibration file" : "default";
-  }
-  const TimeNs rest_end = rec.t0_ns + s_to_ns(set.rest_s);
-  bench::check_rest_units(rec.stream, rec.t0_ns, rest_end, files.hdf5.empty() ? files.imu.string() : files.hdf5.string());
-
-  // Windows placed during movement: the recording's movement column, else the gyro.
-  std::string movement_source;
-  if (args.has("windows")) {
-    std::vector<Vec3> rest_rates;
-    for (const ImuSample& x : rec.stream.imu)
-      if (x.imu == ImuId::I2 && x.t_ns <= rest_end) rest_rates.push_back(x.gyro_rad_s);
-    const Vec3 bias = rest_rates.size() >= 2 ? calib::gyro_bias_at_rest(rest_rates).bias : Vec3::Zero();
-    const std::vector<bench::Span> movement =
-        rec.movement.empty() ? bench::movement_from_gyro(rec.stream, bias) : rec.movement;
-    movement_source = rec.movement.empty() ? "gyro rate above 0.1 rad/s" : "the recording's movement column";
-    const TimeNs end = std::min(rec.stream.imu.back().t_ns, rec.stream.ots.back().t_ns);
-    for (const auto& [a, b] : bench::place_windows(movement, rest_end, end, *parse_placement(args.get("windows"))))
-      windows.emplace_back(ns_to_s(a - rec.t0_ns), ns_to_s(b - rec.t0_ns));
-  }
-  set.occlude_s = windows;
-
-  std::string ots_noise_source = ots_noise_settings(args, cal, rec, rest_end, set);
-  if (!args.has("calibration"))
-    std::cerr << "otsimu replay: warning: no --calibration: R_MI2 = R_OI1 = identity"
-              << (set.motion_calibration ? " before the motion calibration" : "") << ", accelerometer biases 0"
-              << (cal.tip_given ? "" : ", tip along +z of the marker") << ", rest " << set.rest_s << " s\n";
-  else if (!cal.defaulted.empty()) {
-    std::cerr << "otsimu replay: warning: " << cal.source << " does not give";
-    for (const std::string& k : cal.defaulted) std::cerr << " " << k;
-    std::cerr << " (identity / zero used)\n";
-  }
-  if (!args.has("sensors") && !args.has("imu-params"))
-    std::cerr << "otsimu replay: warning: no --sensors or --imu-params: the filters assume the project's default IMU "
-                 "(EBIMU-class) noise\n";
-  set.faults = fault_injection(args, rest_end, rec.t0_ns);
-  if (set.faults.at_ns < rest_end)
-    throw UsageError(fmt::format("otsimu replay: --inject-from {:.3f} s lies inside the start-up rest (it ends at {:.3f}",
-                                 args.get_double("inject-from"), set.rest_s) +
-                     " s): the fault would enter the bias measured there");
-
-  bench::ReplayResult result;
-  try {
-    result = bench::replay(rec, set);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("otsimu replay: ") + e.what());
-  }
+  const ReplayJob job = prepare_replay(args, cmd);
+  const bench::Recording& rec = job.recording;
+  const bench::ReplaySettings& set = job.settings;
+  bench::ReplaySources sources = job.sources;
+  std::string ots_noise_source = sources.ots_noise;
+  const bench::ReplayResult result = run_replay_job(job, cmd);
   if (result.motion && set.motion.ots_noise) {
     if (result.motion->ots_sigma_rad > 0) {
       ots_noise_source += " (" + result.motion->ots_noise_note + ")";
     } else {
       ots_noise_source = "default 0.12 deg (the motion estimate: " + result.motion->ots_noise_note + ")";
-      std::cerr << "otsimu replay: warning: OTS noise: " << ots_noise_source << "\n";
+      std::cerr << cmd << ": warning: OTS noise: " << ots_noise_source << "\n";
     }
   }
 
   if (interrupted()) throw Interrupted{};  // Ctrl-C during the work: nothing written
   OutputDir out(args.get("out"));
-  bench::ReplaySources sources;
-  sources.file = files.hdf5.empty() ? files.ots.string() : files.hdf5.string();
   sources.ots_noise = ots_noise_source;
-  sources.rest = rest_source;
-  sources.movement = movement_source;
-  const Json summary = bench::replay_summary_json(rec, set, result, cal, sources);
+  const Json summary = bench::replay_summary_json(rec, set, result, job.calibration, sources);
   write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
   std::vector<bench::TrackingVariantResult> all{result.variant};
   write_text_file(out.file("runs.csv"), bench::tracking_runs_csv(all));
