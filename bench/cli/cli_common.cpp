@@ -25,6 +25,7 @@ std::unique_ptr<Cli> make_cli() {
   add_tune(*cmds);
   add_render(*cmds);
   add_replay(*cmds);
+  add_twin(*cmds);
   add_allan(*cmds);
   add_pivot(*cmds);
   return cmds;
