@@ -192,6 +192,17 @@ if(TARGET otsimu)
   add_test(NAME cli.replay_rig_offset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/replay_rig_offset.sh $<TARGET_FILE:otsimu>
     ${data} ${CMAKE_CURRENT_BINARY_DIR}/cli_replay_rig_offset)
   set_tests_properties(cli.replay_rig_offset PROPERTIES LABELS unit)
+  # The claims of docs/tables_revisited.md (the paper's Tables 4 and 5 with a real rig's errors) on
+  # the two study files at their own run counts (15 s of CPU: label slow).
+  find_program(OTSIMU_PYTHON3 python3)
+  if(OTSIMU_PYTHON3)
+    add_test(NAME studies.tables_revisited COMMAND sh -c [=[
+      d=$(mktemp -d) && trap 'rm -rf "$d"' EXIT &&
+      "$1" bench "$2/table4_sources.yaml" "$2/table5_sources.yaml" --quiet --no-plots --out "$d/out" > /dev/null &&
+      "$3" "$2/tables_fit.py" check "$d/out/runs.csv"]=] sh $<TARGET_FILE:otsimu> ${PROJECT_SOURCE_DIR}/scenarios/studies
+      ${OTSIMU_PYTHON3})
+    set_tests_properties(studies.tables_revisited PROPERTIES LABELS slow TIMEOUT 300)
+  endif()
   add_test(NAME cli.broad_targets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/broad_targets.sh $<TARGET_FILE:otsimu> ${broad}
     ${CMAKE_CURRENT_BINARY_DIR}/cli_broad_targets)
   set_tests_properties(cli.broad_targets PROPERTIES LABELS slow)
