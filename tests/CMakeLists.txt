@@ -194,7 +194,7 @@ if(TARGET otsimu)
   set_tests_properties(cli.replay_rig_offset PROPERTIES LABELS unit)
   # The claims of docs/tables_revisited.md (the paper's Tables 4 and 5 with a real rig's errors) on
   # the two study files at their own run counts (15 s of CPU: label slow).
-  find_program(OTSIMU_PYTHON3 python3)
+  find_program(OTSIMU_PYTHON3 python3 REQUIRED)  # tools/setup.sh installs it
   if(OTSIMU_PYTHON3)
     add_test(NAME studies.tables_revisited COMMAND sh -c [=[
       d=$(mktemp -d) && trap 'rm -rf "$d"' EXIT &&

@@ -20,6 +20,7 @@ packages=(
   libhdf5-dev                       # HDF5 recordings (BROAD dataset), read with the C API
   ffmpeg                            # MP4 clips and ffprobe in the render tests
   clang-14 libclang-rt-14-dev        # libFuzzer + ASan/UBSan runtimes for the fuzz build (OTSIMU_FUZZ, fuzz/)
+  python3                           # the fit of the paper tables revisited (scenarios/studies/tables_fit.py)
   parallel                          # GNU parallel: sharded sweeps on one machine (tests/cli/shard_merge.sh)
   slurmctld slurmd slurm-client munge  # a real single-node Slurm for the `slurm` test label
 )
