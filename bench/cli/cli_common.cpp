@@ -27,6 +27,7 @@ std::unique_ptr<Cli> make_cli() {
   add_replay(*cmds);
   add_allan(*cmds);
   add_pivot(*cmds);
+  add_characterise(*cmds);
   return cmds;
 }
 

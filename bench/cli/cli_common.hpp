@@ -61,6 +61,7 @@ int run_render(const Args& args);
 int run_replay(const Args& args);
 int run_allan(const Args& args);
 int run_pivot(const Args& args);
+int run_characterise(const Args& args);
 
 void add_simulate(Cli& cmds);
 void add_calibrate(Cli& cmds);
@@ -70,5 +71,6 @@ void add_render(Cli& cmds);
 void add_replay(Cli& cmds);
 void add_allan(Cli& cmds);
 void add_pivot(Cli& cmds);
+void add_characterise(Cli& cmds);
 
 }  // namespace otsimu::cli

@@ -1,0 +1,370 @@
+#include "bench/studies/characterise.hpp"
+
+#include <fmt/format.h>
+#include <stdlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+#include <system_error>
+
+#include "fusion/calibration/static_detection.hpp"
+#include "fusion/so3.hpp"
+
+namespace otsimu::bench {
+namespace {
+
+namespace ch = characterisation;
+
+// A Gauss-Markov bias of steady-state sigma s and correlation time T has its largest Allan
+// deviation 0.6174 s at tau = 1.8926 T (IEEE Std 952's exponentially correlated noise).
+constexpr double kGmPeakAdev = 0.6174;
+constexpr double kGmPeakTau = 1.8926;
+
+FittedFigure& add(Characterisation& c, std::string key, std::vector<double> value, std::vector<double> sigma,
+                  std::string unit, bool written, std::string note = "") {
+  c.figures.push_back({std::move(key), std::move(value), std::move(sigma), std::move(unit), written, std::move(note)});
+  return c.figures.back();
+}
+
+std::vector<double> v3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+void warn(Characterisation& c, const std::string& s) { c.warnings.push_back(s); }
+
+// A written value beyond its key's range is an error: the fragment would not load.
+void require_range(double v, double lo, double hi, const std::string& key, const std::string& why) {
+  if (!(v >= lo && v <= hi))
+    throw std::invalid_argument(fmt::format("the fitted {} = {:.6g} is outside the key's range [{:g}, {:g}]: {}", key, v, lo,
+                                            hi, why));
+}
+
+// The channels of one sensor ("gyro" / "accel") of the Allan study, with their uncertainties.
+struct SensorNoise {
+  double n = 0, n_sigma = 0, k = 0, k_sigma = 0;
+  bool k_resolved = true, b_interior = true;
+  double b_adev_min = 0, b_tau = 0;
+  Vec3 n_axis = Vec3::Zero();
+};
+SensorNoise sensor_noise(const Characterisation& c, const std::string& sensor) {
+  SensorNoise s;
+  double n2 = 0, k2 = 0, dn = 0, dk = 0, kbound2 = 0;
+  int axis = 0;
+  for (std::size_t i = 0; i < c.allan.channels.size(); ++i) {
+    const AllanChannel& ac = c.allan.channels[i];
+    if (ac.name.rfind(sensor, 0) != 0) continue;
+    const ch::AllanFitUncertainty& u = c.allan_sigma[i];
+    s.n_axis[axis++] = ac.fit.white_density;
+    n2 += ac.fit.white_density * ac.fit.white_density;
+    k2 += ac.fit.random_walk * ac.fit.random_walk;
+    dn += std::pow(ac.fit.white_density * u.white_density_sigma, 2);
+    dk += std::pow(ac.fit.random_walk * u.random_walk_sigma, 2);
+    kbound2 += u.random_walk_sigma * u.random_walk_sigma;
+    s.k_resolved = s.k_resolved && u.random_walk_resolved;
+    s.b_interior = s.b_interior && !ac.bias_instability_upper_bound;
+    s.b_adev_min = std::max(s.b_adev_min, ac.bias_instability * 0.664);
+    s.b_tau = std::max(s.b_tau, ac.tau_at_min_s);
+  }
+  // The RMS over the axes (the model has one density for all three): d rms = sqrt(sum (x_i dx_i)^2) / (3 rms).
+  s.n = std::sqrt(n2 / 3.0);
+  s.k = std::sqrt(k2 / 3.0);
+  s.n_sigma = s.n > 0 ? std::sqrt(dn) / (3.0 * s.n) : 0.0;
+  // K = 0 on every axis: the RMS of the axes' 1-sigma bounds.
+  s.k_sigma = s.k > 0 ? std::max(std::sqrt(dk) / (3.0 * s.k), 0.0) : std::sqrt(kbound2 / 3.0);
+  return s;
+}
+
+// The Allan study of IMU2 over the rest and the noise keys.
+void fit_imu_noise(Characterisation& c, const std::vector<Vec3>& gyro, const std::vector<Vec3>& accel, std::size_t b,
+                   std::size_t e) {
+  c.allan.file = c.source;
+  c.allan.rate_hz = c.imu_rate.rate_hz;
+  c.allan.samples = e - b;
+  c.allan.duration_s = static_cast<double>(e - b) / c.imu_rate.rate_hz;
+  try {
+    c.allan.channels = allan_channels(gyro, accel, b, e, c.imu_rate.rate_hz);
+  } catch (const std::invalid_argument& x) {
+    throw std::invalid_argument(std::string("the Allan deviation over the start-up rest: ") + x.what());
+  }
+  for (const AllanChannel& ac : c.allan.channels) c.allan_sigma.push_back(ch::allan_fit_uncertainty(ac.curve, ac.fit));
+  const double rest = c.allan.duration_s;
+  for (const bool is_gyro : {true, false}) {
+    const SensorNoise s = sensor_noise(c, is_gyro ? "gyro" : "accel");
+    const std::string kind = is_gyro ? "gyroscope" : "accelerometer";
+    const std::string du = is_gyro ? "rad/s/sqrt(Hz)" : "m/s^2/sqrt(Hz)", ku = is_gyro ? "rad/s^2/sqrt(Hz)" : "m/s^3/sqrt(Hz)";
+    const double cap = is_gyro ? 0.05 : 1.0;  // 2.9 deg/s/sqrt(Hz), 0.1 g0/sqrt(Hz): no IMU is this noisy at rest
+    if (!(s.n > 0) || s.n > cap)
+      throw std::invalid_argument(fmt::format("the {} white noise over the rest is {:.4g} {}, beyond any IMU at rest "
+                                              "(at most {:g}): the rest is not still, or the units are wrong",
+                                              kind, s.n, du, cap));
+    (is_gyro ? c.imu2.gyroscope_noise_density : c.imu2.accelerometer_noise_density) = s.n;
+    add(c, "imu2." + kind + "_noise_density", {s.n}, {s.n_sigma}, du, true, "RMS of the three axes");
+    if (s.k_resolved) {
+      (is_gyro ? c.imu2.gyroscope_random_walk : c.imu2.accelerometer_random_walk) = s.k;
+      add(c, "imu2." + kind + "_random_walk", {s.k}, {s.k_sigma}, ku, true, "RMS of the three axes");
+    } else {
+      const std::string why = fmt::format("not resolved in {:.1f} s of rest (below about {:.3g} {}); the scenario's "
+                                          "default stays",
+                                          rest, std::max(s.k, 0.0) + 2 * s.k_sigma, ku);
+      add(c, "imu2." + kind + "_random_walk", {s.k}, {s.k_sigma}, ku, false, why);
+      warn(c, kind + "_random_walk " + why);
+    }
+    if (!is_gyro) continue;
+    if (s.b_interior && s.b_tau > 0) {
+      const double sigma = s.b_adev_min / kGmPeakAdev, tau = s.b_tau / kGmPeakTau;
+      c.imu2.gyro.bias_instability_sigma = Vec3::Constant(sigma);
+      c.imu2.gyro.bias_instability_tau_s = Vec3::Constant(tau);
+      add(c, "imu2.gyro.bias_instability_deg_s", {sigma * kDegPerRad}, {sigma * kDegPerRad * 0.5}, "deg/s", true,
+          "from the Allan minimum, a Gauss-Markov bias (largest axis; sigma a factor-2 guess)");
+      add(c, "imu2.gyro.bias_instability_tau_s", {tau}, {tau * 0.5}, "s", true, "tau at the minimum / 1.89");
+    } else {
+      const std::string why = fmt::format("not seen in {:.1f} s of rest (the Allan curve falls to its end); the "
+                                          "scenario's default stays",
+                                          rest);
+      add(c, "imu2.gyro.bias_instability_deg_s", {s.b_adev_min / kGmPeakAdev * kDegPerRad}, {0.0}, "deg/s", false, why);
+    }
+  }
+}
+
+// The mean rate at rest (turn-on bias), and the accelerometer's bias along gravity.
+void fit_rest_bias(Characterisation& c, const std::vector<Vec3>& gyro, const std::vector<Vec3>& accel, std::size_t b,
+                   std::size_t e) {
+  const std::span<const Vec3> g(gyro.data() + b, e - b);
+  const Vec3 bias = calib::gyro_bias_at_rest(g).bias;
+  const double T = c.allan.duration_s;
+  Vec3 sigma = Vec3::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const AllanChannel& ac = c.allan.channels[static_cast<std::size_t>(i)];
+    sigma[i] = std::hypot(ac.fit.white_density / std::sqrt(T), ac.fit.random_walk * std::sqrt(T / 3.0));
+  }
+  c.imu2.gyro.turn_on_bias = bias;
+  c.imu2.gyro.turn_on_bias_sigma = Vec3::Zero();
+  add(c, "imu2.gyro.turn_on_bias_deg_s", v3(bias * kDegPerRad), v3(sigma * kDegPerRad), "deg/s", true, "mean over the rest");
+  add(c, "imu2.gyro.turn_on_bias_sigma_deg_s", {0.0}, {0.0}, "deg/s", true, "the bias is measured, not drawn");
+  Vec3 f = Vec3::Zero();
+  for (std::size_t i = b; i < e; ++i) f += accel[i];
+  f /= static_cast<double>(e - b);
+  c.accel_bias_along_gravity_m_s2 = f.norm() - kStandardGravity;
+  c.accel_bias_along_gravity_sigma_m_s2 = c.imu2.accelerometer_noise_density / std::sqrt(T);
+}
+
+// Offset, mounting, gyro scale and the OTS noise's growth, from the motion after the rest.
+void fit_motion(Characterisation& c, const Recording& rec, const sensors::SampleStream& stream, TimeNs rest_end,
+                const CharacteriseSettings& set) {
+  std::vector<OtsSample> still;
+  for (const OtsSample& o : stream.ots)
+    if (o.visible && o.t_ns >= rec.t0_ns && o.t_ns <= rest_end) still.push_back(o);
+  c.ots_still = ch::still_frame_noise(still, static_cast<TimeNs>(1.5e9 / c.ots.rate_hz));
+  sensors::SampleStream copy = stream;
+  Quat q = set.q_MI2;
+  MotionCalibrationSettings ms = set.motion;
+  ms.gyro_noise_density = c.imu2.gyroscope_noise_density;
+  c.motion = calibrate_from_motion(copy, q, rest_end, ms, c.source);
+  const MotionCalibrationResult& m = c.motion;
+
+  // 1. The offset, and the cost curve around it (the same increments as the calibration). The
+  // motion calibration finds a minimum on noise too (a still marker: a sharp one, anywhere), so
+  // the offset needs the marker to turn: an RMS rate (less the rest's bias) above min_excitation.
+  double sq = 0;
+  std::size_t nq = 0;
+  for (const ImuSample& x : stream.imu)
+    if (x.imu == ImuId::I2 && x.t_ns > rest_end) {
+      sq += (x.gyro_rad_s - c.imu2.gyro.turn_on_bias).squaredNorm();
+      ++nq;
+    }
+  c.rms_rate_rad_s = nq > 0 ? std::sqrt(sq / static_cast<double>(nq)) : 0.0;
+  const bool turning = c.rms_rate_rad_s >= ms.fit.min_excitation_rad_s;
+  if (turning && m.offset && !m.offset->at_search_limit && m.offset->sigma_s <= ms.max_offset_sigma_s) {
+    c.imu2.clock_offset_s = m.offset->offset_s;
+    require_range(m.offset->offset_s * 1e3, -1000, 1000, "imu2.clock_offset_ms", "the recording's clocks");
+    add(c, "imu2.clock_offset_ms", {m.offset->offset_s * 1e3}, {m.offset->sigma_s * 1e3}, "ms", true,
+        "IMU stamp = OTS stamp + offset; a reading averages the interval ending at its stamp");
+  } else {
+    const std::string why = !turning ? fmt::format("the marker hardly turns after the rest ({:.3f} rad/s RMS, needs {:.3f})",
+                                                   c.rms_rate_rad_s, ms.fit.min_excitation_rad_s)
+                            : !m.offset ? m.offset_note
+                            : m.offset->at_search_limit
+                                ? fmt::format("at the search limit of +-{:g} ms: not observable", ms.fit.max_offset_s * 1e3)
+                                : fmt::format("1 sigma {:.2f} ms, above {:.2f} ms: not observable enough",
+                                              m.offset->sigma_s * 1e3, ms.max_offset_sigma_s * 1e3);
+    add(c, "imu2.clock_offset_ms", {m.offset ? m.offset->offset_s * 1e3 : 0.0},
+        {m.offset ? m.offset->sigma_s * 1e3 : 0.0}, "ms", false, why + "; left out");
+    warn(c, "imu2.clock_offset_ms " + why + "; left out of the fragment");
+  }
+  {
+    std::vector<TimeNs> t;
+    std::vector<Vec3> w;
+    for (const ImuSample& x : stream.imu)
+      if (x.imu == ImuId::I2) {
+        t.push_back(x.t_ns);
+        w.push_back(x.gyro_rad_s);
+      }
+    std::vector<OtsSample> seen;
+    for (const OtsSample& o : stream.ots)
+      if (o.visible && o.t_ns >= rest_end) seen.push_back(o);
+    if (t.size() >= 2 && seen.size() >= 30) {
+      std::vector<TimeNs> ts;
+      for (const OtsSample& o : seen) ts.push_back(o.t_ns);
+      const double period_ns = 1e9 / ch::stream_rate(ts).rate_hz;
+      const auto inc = calib::orientation_increments(seen, static_cast<TimeNs>(1.5 * period_ns));
+      const double centre = m.offset ? m.offset->offset_s : 0.0;
+      std::vector<double> grid;
+      for (int i = 0; i < set.offset_curve_points; ++i)
+        grid.push_back(centre + set.offset_curve_half_width_s * (2.0 * i / (set.offset_curve_points - 1) - 1.0));
+      c.offset_cost = ch::time_offset_cost(calib::GyroIntegral(t, w), inc, grid, ms.fit);
+    }
+  }
+
+  // 2. Mounting and the gyro's scale.
+  if (m.map && m.map->observable) {
+    const calib::GyroMapEstimate& g = *m.map;
+    const Vec3 e = so3::log((g.q_MI2 * set.q_MI2.conjugate()).normalized()) * kDegPerRad;
+    if (!(e.norm() <= 45.0))
+      throw std::invalid_argument(fmt::format("the recording's R_MI2 is {:.1f} deg from the given one ({}): beyond "
+                                              "calibration.mounting_error_deg's 45 deg; wrong --calibration?",
+                                              e.norm(), c.calibration_source));
+    c.calibration.mounting_error_deg = e;
+    add(c, "calibration.mounting_error_deg", v3(e), v3(g.rotation_sigma_rad * kDegPerRad), "deg", true,
+        "Log(R_MI2 estimated * R_MI2 given^T), marker frame");
+    const Mat3 T = g.U.inverse();
+    const Vec3 s = T.diagonal() - Vec3::Ones();
+    for (int i = 0; i < 3; ++i) require_range(s[i], -0.5, 0.5, "imu2.gyro.scale_factor", "the gyro's scale");
+    c.imu2.gyro.scale_factor = s;
+    c.imu2.gyro.scale_factor_sigma = Vec3::Zero();
+    add(c, "imu2.gyro.scale_factor", v3(s), v3(g.scale_sigma), "", true, "diag(U^-1) - 1");
+    add(c, "imu2.gyro.scale_factor_sigma", {0.0}, {0.0}, "", true, "the scale is measured, not drawn");
+    c.nonorthogonality = Vec3(T(0, 1), T(0, 2), T(1, 2));
+    c.nonorthogonality_sigma = g.nonorthogonality_sigma;
+    add(c, "imu2.gyro.nonorthogonality_xy_xz_yz", v3(c.nonorthogonality), v3(g.nonorthogonality_sigma), "", false,
+        "no scenario key holds a fixed misalignment (only misalignment_sigma_deg, a per-run draw)");
+  } else {
+    const std::string why = m.map ? m.map_note : "no motion calibration: " + m.map_note;
+    for (const char* key : {"calibration.mounting_error_deg", "imu2.gyro.scale_factor"})
+      add(c, key, {}, {}, "", false, why);
+    warn(c, "calibration.mounting_error_deg and imu2.gyro.scale_factor left out: " + why);
+  }
+
+  // 3. The OTS noise: sigma(w) = sigma0 (1 + c |w|).
+  if (!m.ots_noise) {
+    warn(c, "the OTS noise in motion was not estimated: " + m.ots_noise_note);
+    return;
+  }
+  try {
+    c.ots_growth = ch::fit_ots_noise_growth(m.ots_noise->bins, c.ots_still);
+  } catch (const std::invalid_argument& x) {
+    warn(c, std::string("the OTS noise's growth with speed was not fitted: ") + x.what());
+    return;
+  }
+  const ch::OtsNoiseGrowth& g = *c.ots_growth;
+  if (!(g.sigma0_rad > 0))
+    throw std::invalid_argument(fmt::format("the OTS noise line through the speed bins meets zero speed at {:.4g} deg: "
+                                            "no positive noise at rest fits the pose model",
+                                            g.sigma0_rad * kDegPerRad));
+  c.ots.model = OtsSpec::Model::kPose;
+  c.ots.orientation_noise_deg = g.sigma0_rad * kDegPerRad;
+  add(c, "ots.model", {}, {}, "", true, "pose: the noise on the reported orientation, per axis");
+  add(c, "ots.orientation_noise_deg", {c.ots.orientation_noise_deg}, {g.sigma0_sigma_rad * kDegPerRad}, "deg", true,
+      c.ots_still.n >= 10 ? "sigma0 of the line through the rest and the speed bins" : "sigma0 of the line through the speed bins");
+  // Per rad/s -> per deg/s (the runner's conversion, inverted).
+  double per_deg = g.growth_per_rad_s * kRadPerDeg;
+  const double per_deg_sigma = g.growth_sigma_per_rad_s * kRadPerDeg;
+  if (per_deg < 0) {
+    warn(c, fmt::format("the OTS noise falls with speed ({:.3g} +- {:.3g} per deg/s): written as 0", per_deg, per_deg_sigma));
+    per_deg = 0;
+  }
+  require_range(per_deg, 0, 10, "ots.motion_noise_per_deg_s", "the OTS noise's growth with speed");
+  c.ots.motion_noise_per_deg_s = per_deg;
+  add(c, "ots.motion_noise_per_deg_s", {per_deg}, {per_deg_sigma}, "per deg/s", true,
+      "sigma(w) = orientation_noise_deg (1 + this |w| [deg/s])");
+}
+
+}  // namespace
+
+Characterisation characterise(const Recording& rec, const CharacteriseSettings& set, const std::string& source) {
+  Characterisation c;
+  c.source = source;
+  c.calibration_source = set.calibration_source;
+  sensors::SampleStream stream = rec.stream;
+  if (set.ots_rate_hz) stream.ots = thin_ots(rec.stream.ots, *set.ots_rate_hz).kept;
+
+  // The rest.
+  TimeNs rest_end = 0;
+  if (set.rest_s) {
+    rest_end = rec.t0_ns + s_to_ns(*set.rest_s);
+    c.rest_source = "--rest";
+  } else {
+    rest_end = detect_startup_rest(stream).end_ns;
+    c.rest_source = "found in the data (gyro and accelerometer still)";
+  }
+  c.rest_s = ns_to_s(rest_end - rec.t0_ns);
+  check_rest_units(stream, rec.t0_ns, rest_end, source);
+
+  // IMU2: rate, then the rest's noise and bias.
+  std::vector<TimeNs> t;
+  std::vector<Vec3> gyro, accel;
+  for (const ImuSample& x : stream.imu)
+    if (x.imu == ImuId::I2) {
+      t.push_back(x.t_ns);
+      gyro.push_back(x.gyro_rad_s);
+      accel.push_back(x.accel_m_s2);
+    }
+  c.imu_rate = ch::stream_rate(t);
+  require_range(c.imu_rate.rate_hz, 1e-9, 10000, "imu2.rate_hz", "the IMU's stamps");
+  c.imu2.rate_hz = c.imu_rate.rate_hz;
+  add(c, "imu2.rate_hz", {c.imu_rate.rate_hz}, {c.imu_rate.sigma_hz}, "Hz", true, "from the stamps");
+  const std::size_t b = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), rec.t0_ns) - t.begin());
+  const std::size_t e = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), rest_end) - t.begin());
+  if (e < b + 1000)
+    throw std::invalid_argument(fmt::format("the start-up rest ({:.2f} s) holds {} IMU2 samples: the Allan deviation "
+                                            "needs at least 1000 (a longer still start, or --rest S)",
+                                            c.rest_s, e - b));
+  fit_imu_noise(c, gyro, accel, b, e);
+  fit_rest_bias(c, gyro, accel, b, e);
+
+  // The OTS: rate, spread at rest, drop-outs during movement.
+  std::vector<TimeNs> ts;
+  for (const OtsSample& o : stream.ots)
+    if (o.visible) ts.push_back(o.t_ns);
+  const ch::RateEstimate native = ch::stream_rate(ts);
+  c.ots_rate = native;
+  c.ots.rate_hz = set.ots_rate_hz ? *set.ots_rate_hz : native.rate_hz;
+  require_range(c.ots.rate_hz, 1, 1000, "ots.rate_hz", "the OTS stamps");
+  add(c, "ots.rate_hz", {c.ots.rate_hz}, {set.ots_rate_hz ? 0.0 : native.sigma_hz}, "Hz", true,
+      set.ots_rate_hz ? "--ots-rate (the stream thinned to it)" : "from the stamps");
+  if (const auto cov = ots_orientation_cov_at_rest(stream, rec.t0_ns, rest_end)) {
+    c.ots_rest_sigma_rad = std::sqrt(cov->trace() / 3.0);
+    c.ots_rest_frames = static_cast<std::size_t>(std::count_if(stream.ots.begin(), stream.ots.end(), [&](const OtsSample& o) {
+      return o.visible && o.t_ns >= rec.t0_ns && o.t_ns < rest_end;
+    }));
+  }
+  std::vector<Span> movement = rec.movement;
+  c.movement_source = "the recording's movement column";
+  if (movement.empty()) {
+    movement = movement_from_gyro(stream, c.imu2.gyro.turn_on_bias);
+    c.movement_source = "gyro rate above 0.1 rad/s";
+  }
+  c.dropouts = ch::estimate_dropouts(ts, movement, c.ots.rate_hz);
+  if (c.dropouts.expected_frames < 100) {
+    warn(c, "occlusion.dropout_probability left out: less than 100 frames' worth of movement");
+    add(c, "occlusion.dropout_probability", {c.dropouts.probability}, {c.dropouts.sigma}, "", false, "too little movement");
+  } else {
+    c.occlusion.dropout_probability = c.dropouts.probability;
+    add(c, "occlusion.dropout_probability", {c.dropouts.probability}, {c.dropouts.sigma}, "", true,
+        fmt::format("frames missing during movement ({}), in {} runs of {:.1f} frames on average", c.movement_source,
+                    c.dropouts.runs, c.dropouts.mean_run_frames));
+    if (c.dropouts.mean_run_frames > 3)
+      warn(c, fmt::format("the recording's drop-outs come in runs of {:.1f} frames on average; the simulator drops "
+                          "frames one by one (occlusion.dropout_probability)",
+                          c.dropouts.mean_run_frames));
+  }
+
+  fit_motion(c, rec, stream, rest_end, set);
+  if (c.ots_growth && c.ots_growth->line.chi2_per_dof > 4)
+    warn(c, fmt::format("the OTS noise's line sigma0 (1 + c |w|) fits its points poorly (chi-square per degree of "
+                        "freedom {:.1f}; the rest's frame-to-frame noise {:.4f} deg): see plots/characterise",
+                        c.ots_growth->line.chi2_per_dof, c.ots_still.sigma_rad * kDegPerRad));
+  return c;
+}
+
+}  // namespace otsimu::bench

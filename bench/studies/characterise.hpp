@@ -1,0 +1,103 @@
+#pragma once
+// `otsimu characterise`, the library part: the simulator's sensor models fitted to a recording
+// (read as `otsimu replay` reads it, replay.hpp), written as a scenario fragment that a twin
+// scenario `include:`s, each figure with its 1-sigma uncertainty. No printing.
+//
+// What is fitted, from which part of the recording, into which scenario key:
+//   start-up rest (--rest S | auto), IMU2:
+//     Allan deviation per axis (fusion/characterisation/allan.hpp, as `otsimu allan`):
+//       imu2.gyroscope_noise_density, imu2.accelerometer_noise_density   white noise N, RMS of the axes
+//       imu2.gyroscope_random_walk, imu2.accelerometer_random_walk      K, only when the curve shows it
+//       imu2.gyro.bias_instability_deg_s / _tau_s                        a Gauss-Markov bias from the
+//           curve's minimum (sigma_A,max = 0.6174 sigma at tau = 1.8926 T), only when the minimum is
+//           inside the curve
+//     the mean rate: imu2.gyro.turn_on_bias_deg_s (turn_on_bias_sigma_deg_s: 0, it is measured)
+//     the OTS at rest: the frames' spread (JSON and a comment: the pose model has one sigma, from motion)
+//   the visible motion after the rest (real_rig.hpp's calibrate_from_motion, as replay does):
+//       imu2.clock_offset_ms       the IMU-OTS offset (the filters' convention = the simulator's:
+//                                  a reading averages the interval ending at its stamp)
+//       calibration.mounting_error_deg   Log(R_MI2_est R_MI2_given^T): the filters of a scenario are
+//                                  given Exp(-error) R_MI2, as the real ones were given --calibration's
+//       imu2.gyro.scale_factor     diag(U^-1) - 1 (scale_factor_sigma: 0); the non-orthogonality
+//                                  (U^-1's off-diagonal) has no fixed-value key: JSON and a comment
+//       ots.model: pose, ots.orientation_noise_deg, ots.motion_noise_per_deg_s
+//                                  sigma(w) = sigma0 (1 + c |w|) through the speed bins of the
+//                                  motion residuals (characterise.hpp's fit_ots_noise_growth)
+//   the stamps:
+//       imu2.rate_hz, ots.rate_hz  (with --ots-rate: that rate, as replay thins the stream)
+//       occlusion.dropout_probability   frames missing during movement (the `movement` column, else
+//                                  the gyro above 0.1 rad/s)
+// A figure that cannot be observed in the recording (too short a rest for K, no rotation for the
+// mounting, an offset at the search limit or too uncertain) is left out of the fragment with a
+// warning (the scenario's default stays); one beyond its key's range throws.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bench/io/json.hpp"
+#include "bench/report/allan_report.hpp"
+#include "bench/scenario/scenario.hpp"
+#include "bench/studies/real_rig.hpp"
+#include "bench/studies/replay.hpp"
+#include "fusion/characterisation/characterise.hpp"
+
+namespace otsimu::bench {
+
+struct CharacteriseSettings {
+  std::optional<double> rest_s;       // start-up rest from the recording's origin [s]; nullopt: found in the data
+  std::optional<double> ots_rate_hz;  // thin the optical stream to this rate first (replay's --ots-rate)
+  Quat q_MI2 = Quat::Identity();      // the R_MI2 the filters were given (--calibration)
+  std::string calibration_source = "identity (no --calibration)";
+  MotionCalibrationSettings motion;   // the motion calibration, as replay's
+  double offset_curve_half_width_s = 0.01;  // the cost curve around the estimate, for the figure
+  int offset_curve_points = 81;
+};
+
+// One fitted figure: its scenario key (dotted), value and 1 sigma in the key's unit, and whether
+// the fragment has it (else `note` says why not).
+struct FittedFigure {
+  std::string key;
+  std::vector<double> value, sigma;  // one entry, or three for a vector key
+  std::string unit;
+  bool written = false;
+  std::string note;
+};
+
+struct Characterisation {
+  std::string source;  // the recording's file
+  double rest_s = 0.0;
+  std::string rest_source;
+  std::string calibration_source;
+  AllanStudy allan;    // IMU2 at rest, gyro then accelerometer
+  std::vector<characterisation::AllanFitUncertainty> allan_sigma;  // per channel of `allan`
+  characterisation::RateEstimate imu_rate, ots_rate;
+  characterisation::DropoutEstimate dropouts;
+  std::string movement_source;
+  std::optional<double> ots_rest_sigma_rad;  // the OTS spread over the rest, per axis
+  std::size_t ots_rest_frames = 0;
+  double accel_bias_along_gravity_m_s2 = 0.0, accel_bias_along_gravity_sigma_m_s2 = 0.0;
+  MotionCalibrationResult motion;
+  double rms_rate_rad_s = 0.0;  // IMU2 after the rest, less the rest's bias
+  characterisation::StillNoise ots_still;  // frame to frame over the rest (the line's point at zero speed)
+  std::optional<characterisation::OtsNoiseGrowth> ots_growth;
+  std::vector<std::pair<double, double>> offset_cost;  // (offset [s], RMS residual [rad])
+  Vec3 nonorthogonality = Vec3::Zero(), nonorthogonality_sigma = Vec3::Zero();  // xy, xz, yz of U^-1
+
+  // The fragment's values (the scenario structs; only the keys of `figures` that are written).
+  sensors::ImuParams imu2;
+  OtsSpec ots;
+  OcclusionSpec occlusion;
+  CalibrationSpec calibration;
+  std::vector<FittedFigure> figures;
+  std::vector<std::string> warnings;
+};
+
+// Fits everything above. Throws std::invalid_argument naming the cause (a rest too short for the
+// Allan deviation, data in the wrong units (check_rest_units), a fitted value beyond its key's range).
+Characterisation characterise(const Recording& recording, const CharacteriseSettings& settings, const std::string& source);
+
+// The fragment, characterise.json, the figure and the table: bench/report/characterise_report.hpp.
+
+}  // namespace otsimu::bench

@@ -1,0 +1,190 @@
+// `otsimu characterise` on simulated recordings of known parameters (bench/studies/characterise.hpp):
+// the simulator's own sensor models (sim/sensors: imu_model, ots_model, stream) on an analytic
+// 3-axis motion (three incommensurate sines per axis after a still start, as
+// tests/fusion/calibration/motion_calibration_test.cpp's rig), no MuJoCo. Issue 13's targets: noise
+// densities within 10 %, time offset within 1 ms, mounting within 0.1 deg, the OTS noise's growth
+// with speed within 20 %; and the fragment loads as a scenario's include.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "bench/report/characterise_report.hpp"
+#include "bench/studies/characterise.hpp"
+#include "fusion/so3.hpp"
+#include "sim/sensors/analytic_trajectory.hpp"
+#include "sim/sensors/stream.hpp"
+#include "tests/support/temp_dir.hpp"
+
+using namespace otsimu;
+using namespace otsimu::bench;
+
+namespace {
+
+struct Known {
+  double rest_s = 60.0, motion_s = 180.0;
+  double gyro_density = 1.2e-4;    // [rad/s/sqrt(Hz)]
+  double accel_density = 2.5e-3;   // [m/s^2/sqrt(Hz)]
+  double offset_s = 0.007;         // IMU stamps late by this
+  Vec3 mounting_error_deg = Vec3(0.3, -0.2, 0.25);  // what the given R_MI2 is off by
+  Vec3 scale = Vec3(0.004, -0.003, 0.002);
+  double ots_sigma_deg = 0.03;
+  double ots_per_deg_s = 0.01;     // sigma doubles at 100 deg/s
+  double dropout = 0.04;
+  double imu_rate = 200.0, ots_rate = 20.0;
+};
+
+// Body rate of the marker during the motion: three sines per axis, about 1.5 rad/s RMS.
+Vec3 omega_M(double t) {
+  return Vec3(std::sin(0.9 * t) + 0.5 * std::sin(2.3 * t + 1), std::sin(1.3 * t + 2) + 0.4 * std::sin(3.1 * t),
+              std::sin(0.7 * t + 0.5) + 0.6 * std::sin(1.9 * t + 2.5));
+}
+
+struct Simulated {
+  Recording rec;
+  Quat q_MI2_true, q_MI2_given;
+};
+
+Simulated simulate(const Known& k, std::uint64_t seed) {
+  // The truth at 1 kHz: still for rest_s, then the sines (ramped in over 1 s so the rate is continuous).
+  TruthTrajectory truth;
+  truth.dt_ns = 1'000'000;
+  truth.rig = sensors::AxisRotationScene::default_rig();
+  truth.rig.gravity_dir_O = -Vec3::UnitZ();
+  const Quat q_MI2 = so3::exp_quat(Vec3(20, -35, 50) * kRadPerDeg);
+  truth.rig.q_MI2 = q_MI2;
+  const double h = 1e-3;
+  const auto steps = static_cast<std::size_t>((k.rest_s + k.motion_s) / h) + 1;
+  const auto rate = [&](double t) {
+    if (t <= k.rest_s) return Vec3(Vec3::Zero());
+    const double ramp = std::min(1.0, t - k.rest_s);
+    return Vec3(ramp * ramp * omega_M(t - k.rest_s));
+  };
+  Quat q = so3::exp_quat(Vec3(0.2, -0.3, 0.1));
+  truth.samples.resize(steps);
+  for (std::size_t i = 0; i < steps; ++i) {
+    const double t = static_cast<double>(i) * h;
+    if (i > 0) q = (q * so3::exp_quat(rate(t - 0.5 * h) * h)).normalized();
+    TruthSample& s = truth.samples[i];
+    s.t_ns = static_cast<TimeNs>(i) * truth.dt_ns;
+    s.q_OM = q;
+    s.p_OM_O = Vec3(0, 0, 1);
+    s.q_OI2 = (q * q_MI2).normalized();
+    s.omega_I2_I2 = q_MI2.conjugate() * rate(t);
+    s.f_I2_I2 = s.q_OI2.conjugate() * Vec3(0, 0, kStandardGravity);  // still marker centre: f = -g
+    s.f_I1_I1 = Vec3(0, 0, kStandardGravity);
+  }
+  sensors::SensorSuiteParams p;
+  p.imu1 = sensors::ImuParams::ideal(k.imu_rate);
+  p.imu2 = sensors::ImuParams::ideal(k.imu_rate);
+  p.imu2.gyroscope_noise_density = k.gyro_density;
+  p.imu2.gyroscope_random_walk = 1e-6;
+  p.imu2.accelerometer_noise_density = k.accel_density;
+  p.imu2.gyro.turn_on_bias = Vec3(0.01, -0.005, 0.02);
+  p.imu2.gyro.scale_factor = k.scale;
+  p.imu2.clock_offset_s = k.offset_s;
+  p.ots.rate_hz = k.ots_rate;
+  p.ots.mode = sensors::OtsNoiseMode::pose;
+  p.ots.pose_orientation_sigma_deg = k.ots_sigma_deg;
+  p.ots.motion_noise_per_rad_s = k.ots_per_deg_s * kDegPerRad;
+  p.ots.latency_s = 0;
+  p.ots.arrival_jitter_s = 0;
+  p.ots.occlusion.volume.enabled = false;
+  p.ots.occlusion.dropout.frame_probability = k.dropout;
+  const sensors::SensorRun run = sensors::simulate_sensors(truth, p, seed, 0);
+  Simulated out;
+  out.rec.stream = run.stream;
+  out.rec.t0_ns = std::min(run.stream.imu.front().t_ns, run.stream.ots.front().t_ns);
+  out.q_MI2_true = q_MI2;
+  // The given calibration: the filters are given Exp(-error) R_MI2 (CalibrationSpec::mounting_error_deg).
+  out.q_MI2_given = (so3::exp_quat(-k.mounting_error_deg * kRadPerDeg) * q_MI2).normalized();
+  return out;
+}
+
+const FittedFigure& figure(const Characterisation& c, const std::string& key) {
+  for (const FittedFigure& f : c.figures)
+    if (f.key == key) return f;
+  FAIL("no figure " << key);
+  throw std::logic_error("unreachable");
+}
+
+}  // namespace
+
+TEST_CASE("characterise recovers a simulated rig's noise densities, offset, mounting and OTS noise growth",
+          "[characterise]") {
+  const Known k;
+  for (const std::uint64_t seed : {1u, 2u}) {
+    const Simulated sim = simulate(k, seed);
+    CharacteriseSettings set;
+    set.rest_s = k.rest_s;
+    set.q_MI2 = sim.q_MI2_given;
+    const Characterisation c = characterise(sim.rec, set, "simulated");
+    std::string warnings;
+    for (const std::string& w : c.warnings) warnings += w + "\n";
+    INFO("seed " << seed << "\n" << characterise_table(c) << warnings);
+    // Noise densities within 10 %.
+    CHECK(c.imu2.gyroscope_noise_density == Approx(k.gyro_density).epsilon(0.10));
+    CHECK(c.imu2.accelerometer_noise_density == Approx(k.accel_density).epsilon(0.10));
+    CHECK(figure(c, "imu2.gyroscope_noise_density").sigma[0] < 0.05 * k.gyro_density);
+    // 1e-6 rad/s^2/sqrt(Hz) of random walk is not seen in 60 s: left out, with a warning.
+    CHECK_FALSE(figure(c, "imu2.gyroscope_random_walk").written);
+    // The time offset within 1 ms, and its sigma says so.
+    REQUIRE(figure(c, "imu2.clock_offset_ms").written);
+    CHECK(std::abs(c.imu2.clock_offset_s - k.offset_s) < 1e-3);
+    CHECK(std::abs(c.imu2.clock_offset_s - k.offset_s) < 4 * figure(c, "imu2.clock_offset_ms").sigma[0] * 1e-3 + 2e-4);
+    // The mounting within 0.1 deg, the gyro scale within 0.1 %.
+    REQUIRE(figure(c, "calibration.mounting_error_deg").written);
+    CHECK((c.calibration.mounting_error_deg - k.mounting_error_deg).norm() < 0.1);
+    CHECK((c.imu2.gyro.scale_factor - k.scale).cwiseAbs().maxCoeff() < 1e-3);
+    // The OTS pose model: sigma0 within 15 %, the growth with speed within 20 %.
+    CHECK(c.ots.model == OtsSpec::Model::kPose);
+    CHECK(c.ots.orientation_noise_deg == Approx(k.ots_sigma_deg).epsilon(0.15));
+    CHECK(c.ots.motion_noise_per_deg_s == Approx(k.ots_per_deg_s).epsilon(0.20));
+    // Rates and drop-outs.
+    CHECK(c.imu2.rate_hz == Approx(k.imu_rate).epsilon(1e-6));
+    CHECK(c.ots.rate_hz == Approx(k.ots_rate).epsilon(1e-6));
+    CHECK(std::abs(c.occlusion.dropout_probability - k.dropout) < 4 * c.dropouts.sigma);
+    CHECK(c.dropouts.sigma < 0.01);
+    // The fragment loads, and a scenario that includes it gets the figures.
+    const std::string yaml = characterised_yaml(c);
+    REQUIRE_NOTHROW(check_fragment_loads(yaml));
+    testing::TempDir d("characterise");
+    d.write("characterised.yaml", yaml);
+    const auto v = load_scenario(d.write("twin.yaml", "name: twin\ninclude: characterised.yaml\n"));
+    REQUIRE(v.size() == 1u);
+    const Scenario& s = v.front();
+    CHECK(s.imu2.gyroscope_noise_density == Approx(c.imu2.gyroscope_noise_density).epsilon(1e-5));
+    CHECK(s.imu2.clock_offset_s == Approx(c.imu2.clock_offset_s).epsilon(1e-5));
+    CHECK(s.ots.model == OtsSpec::Model::kPose);
+    CHECK(s.ots.motion_noise_per_deg_s == Approx(c.ots.motion_noise_per_deg_s).epsilon(1e-5));
+    CHECK((s.calibration.mounting_error_deg - c.calibration.mounting_error_deg).norm() < 1e-5);
+    CHECK(s.occlusion.dropout_probability == Approx(c.occlusion.dropout_probability).epsilon(1e-5));
+    CHECK((s.imu2.gyro.scale_factor - c.imu2.gyro.scale_factor).norm() < 1e-8);
+    CHECK(s.imu2.gyroscope_random_walk == sensors::ImuParams{}.gyroscope_random_walk);  // not fitted: default
+  }
+}
+
+TEST_CASE("characterise leaves out what a recording cannot show and refuses a rest too short", "[characterise]") {
+  Known k;
+  k.motion_s = 60;
+  Simulated sim = simulate(k, 5);
+  CharacteriseSettings set;
+  set.rest_s = 2.0;  // 400 samples
+  CHECK_THROWS_WITH(characterise(sim.rec, set, "simulated"), Catch::Contains("holds 401 IMU2 samples") ||
+                                                                Catch::Contains("needs at least 1000"));
+  // No rotation: a still recording gives no offset, no mounting and no OTS growth, with warnings.
+  k.motion_s = 0.0;
+  k.rest_s = 60;
+  sim = simulate(k, 6);
+  set.rest_s = 50.0;
+  const Characterisation c = characterise(sim.rec, set, "simulated");
+  INFO(characterise_table(c) << json_pretty(motion_calibration_json(c.motion)));
+  CHECK_FALSE(figure(c, "imu2.clock_offset_ms").written);
+  CHECK_FALSE(figure(c, "calibration.mounting_error_deg").written);
+  CHECK_FALSE(c.warnings.empty());
+  const std::string yaml = characterised_yaml(c);
+  CHECK(yaml.find("\n  clock_offset_ms:") == std::string::npos);
+  CHECK(yaml.find("\n  mounting_error_deg:") == std::string::npos);
+  CHECK(yaml.find("# not written: imu2.clock_offset_ms") != std::string::npos);
+  CHECK_NOTHROW(check_fragment_loads(yaml));
+}
+
