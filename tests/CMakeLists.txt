@@ -192,6 +192,10 @@ if(TARGET otsimu)
   add_test(NAME cli.replay_rig_offset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/replay_rig_offset.sh $<TARGET_FILE:otsimu>
     ${data} ${CMAKE_CURRENT_BINARY_DIR}/cli_replay_rig_offset)
   set_tests_properties(cli.replay_rig_offset PROPERTIES LABELS unit)
+  # otsimu characterise on trial 09: the fragment, its sigmas, a twin that includes it, bad input.
+  add_test(NAME cli.characterise_broad COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/characterise_broad.sh $<TARGET_FILE:otsimu>
+    ${broad} ${data} ${CMAKE_CURRENT_BINARY_DIR}/cli_characterise_broad)
+  set_tests_properties(cli.characterise_broad PROPERTIES LABELS unit)
   add_test(NAME cli.broad_targets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/broad_targets.sh $<TARGET_FILE:otsimu> ${broad}
     ${CMAKE_CURRENT_BINARY_DIR}/cli_broad_targets)
   set_tests_properties(cli.broad_targets PROPERTIES LABELS slow)

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <system_error>
@@ -26,8 +27,9 @@ std::string values_text(const std::vector<double>& v) {
 
 // The comment beside a key: its 1 sigma and unit.
 std::string comment(const FittedFigure& f) {
-  if (f.sigma.empty()) return f.note;
-  return "+- " + values_text(f.sigma) + (f.unit.empty() ? "" : " " + f.unit) + " (1 sigma)";
+  if (f.sigma.empty() || std::all_of(f.sigma.begin(), f.sigma.end(), [](double x) { return x == 0.0; })) return f.note;
+  return "+- " + values_text(f.sigma) + (f.unit.empty() ? "" : " " + f.unit) + " (1 sigma)" +
+         (f.note.empty() ? "" : "; " + f.note);
 }
 
 // Keeps the lines of `yaml` (block mappings, two spaces per level) whose dotted path is in `keep`
@@ -145,6 +147,7 @@ Json characterise_json(const Characterisation& c) {
   j["motion_calibration"] = motion_calibration_json(c.motion);
   j["accel_bias_along_gravity_m_s2"] = c.accel_bias_along_gravity_m_s2;
   j["accel_bias_along_gravity_sigma_m_s2"] = c.accel_bias_along_gravity_sigma_m_s2;
+  j["imu_measured_rate_hz"] = c.imu_rate.rate_hz;
   j["imu_stamp_jitter_ms"] = c.imu_rate.jitter_s * 1e3;
   j["warnings"] = Json(c.warnings);
   return j;
@@ -166,27 +169,45 @@ void check_fragment_loads(const std::string& yaml) {
   (void)load_scenario(dir / "check.yaml");
 }
 
-void plot_characterise(const Characterisation& c, const std::filesystem::path& path, plot::FigureFormat format) {
-  plot::Figure fig(1800, 600, 1, 3);
-  fig.title("otsimu characterise: " + std::filesystem::path(c.source).filename().string());
-  {
-    plot::Axes& ax = fig.axes(0, 0);
-    std::size_t ci = 0;
-    for (const AllanChannel& ch : c.allan.channels) {
-      if (ch.name.rfind("gyro", 0) != 0) continue;
-      std::vector<double> tau, adev, white;
-      for (const auto& p : ch.curve) {
-        tau.push_back(p.tau_s);
-        adev.push_back(p.adev * kDegPerRad);
-        white.push_back(ch.fit.white_density / std::sqrt(p.tau_s) * kDegPerRad);
+namespace {
+
+// One sensor's Allan deviations with the fitted white-noise line (and the random walk's, when fitted).
+void allan_panel(plot::Axes& ax, const Characterisation& c, const std::string& sensor) {
+  const bool gyro = sensor == "gyro";
+  const double u = gyro ? kDegPerRad : 1.0;
+  std::size_t ci = 0;
+  for (const AllanChannel& ch : c.allan.channels) {
+    if (ch.name.rfind(sensor, 0) != 0) continue;
+    std::vector<double> tau, adev, white, walk_tau, walk;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const auto& p : ch.curve) lowest = std::min(lowest, p.adev * u);
+    for (const auto& p : ch.curve) {
+      tau.push_back(p.tau_s);
+      adev.push_back(p.adev * u);
+      white.push_back(ch.fit.white_density / std::sqrt(p.tau_s) * u);
+      // The random walk's line only where it is near the curve (it would stretch the axis down).
+      const double k = ch.fit.random_walk * std::sqrt(p.tau_s / 3.0) * u;
+      if (k >= 0.3 * lowest) {
+        walk_tau.push_back(p.tau_s);
+        walk.push_back(k);
       }
-      const plot::Color col = plot::cycle_color(ci++);
-      ax.line(tau, adev, ch.name, plot::LineStyle{col, 2.0});
-      ax.line(tau, white, "", plot::LineStyle{col, 1.0, plot::Dash::kDashed});
     }
-    ax.title(fmt::format("gyro at rest ({:.0f} s): Allan deviation, N dashed", c.allan.duration_s));
-    ax.xlabel("τ [s]").ylabel("σ(τ) [°/s]").loglog().grid();
+    const plot::Color col = plot::cycle_color(ci++);
+    ax.line(tau, adev, ch.name, plot::LineStyle{col, 2.0});
+    ax.line(tau, white, "", plot::LineStyle{col, 1.0, plot::Dash::kDashed});
+    if (walk.size() >= 2) ax.line(walk_tau, walk, "", plot::LineStyle{col, 1.0, plot::Dash::kDotted});
   }
+  ax.title(fmt::format("{} at rest ({:.0f} s): Allan deviation, N dashed, K dotted", sensor, c.allan.duration_s));
+  ax.xlabel("τ [s]").ylabel(gyro ? "σ(τ) [°/s]" : "σ(τ) [m/s²]").loglog().grid();
+}
+
+}  // namespace
+
+void plot_characterise(const Characterisation& c, const std::filesystem::path& path, plot::FigureFormat format) {
+  plot::Figure fig(1400, 1000, 2, 2);
+  fig.title("otsimu characterise: " + std::filesystem::path(c.source).filename().string());
+  allan_panel(fig.axes(0, 0), c, "gyro");
+  allan_panel(fig.axes(1, 0), c, "accel");
   {
     plot::Axes& ax = fig.axes(0, 1);
     if (c.ots_growth) {
@@ -207,7 +228,7 @@ void plot_characterise(const Characterisation& c, const std::filesystem::path& p
     ax.title("OTS orientation noise per axis").xlabel("|ω| [°/s]").ylabel("σ [°]").grid();
   }
   {
-    plot::Axes& ax = fig.axes(0, 2);
+    plot::Axes& ax = fig.axes(1, 1);
     std::vector<double> off, cost;
     for (const auto& [o, r] : c.offset_cost)
       if (std::isfinite(r)) {

@@ -149,6 +149,42 @@ void fit_rest_bias(Characterisation& c, const std::vector<Vec3>& gyro, const std
   c.accel_bias_along_gravity_sigma_m_s2 = c.imu2.accelerometer_noise_density / std::sqrt(T);
 }
 
+// The OTS noise: sigma(w) = sigma0 (1 + c |w|) through the rest and the motion's speed bins.
+void fit_ots_growth(Characterisation& c) {
+  const MotionCalibrationResult& m = c.motion;
+  if (!m.ots_noise) {
+    warn(c, "the OTS noise in motion was not estimated: " + m.ots_noise_note);
+    return;
+  }
+  try {
+    c.ots_growth = ch::fit_ots_noise_growth(m.ots_noise->bins, c.ots_still);
+  } catch (const std::invalid_argument& x) {
+    warn(c, std::string("the OTS noise's growth with speed was not fitted: ") + x.what());
+    return;
+  }
+  const ch::OtsNoiseGrowth& g = *c.ots_growth;
+  if (!(g.sigma0_rad > 0))
+    throw std::invalid_argument(fmt::format("the OTS noise line through the speed bins meets zero speed at {:.4g} deg: "
+                                            "no positive noise at rest fits the pose model",
+                                            g.sigma0_rad * kDegPerRad));
+  c.ots.model = OtsSpec::Model::kPose;
+  c.ots.orientation_noise_deg = g.sigma0_rad * kDegPerRad;
+  add(c, "ots.model", {}, {}, "", true, "pose: the noise on the reported orientation, per axis");
+  add(c, "ots.orientation_noise_deg", {c.ots.orientation_noise_deg}, {g.sigma0_sigma_rad * kDegPerRad}, "deg", true,
+      c.ots_still.n >= 10 ? "sigma0 of the line through the rest and the speed bins" : "sigma0 of the line through the speed bins");
+  // Per rad/s -> per deg/s (the runner's conversion, inverted).
+  double per_deg = g.growth_per_rad_s * kRadPerDeg;
+  const double per_deg_sigma = g.growth_sigma_per_rad_s * kRadPerDeg;
+  if (per_deg < 0) {
+    warn(c, fmt::format("the OTS noise falls with speed ({:.3g} +- {:.3g} per deg/s): written as 0", per_deg, per_deg_sigma));
+    per_deg = 0;
+  }
+  require_range(per_deg, 0, 10, "ots.motion_noise_per_deg_s", "the OTS noise's growth with speed");
+  c.ots.motion_noise_per_deg_s = per_deg;
+  add(c, "ots.motion_noise_per_deg_s", {per_deg}, {per_deg_sigma}, "per deg/s", true,
+      "sigma(w) = orientation_noise_deg (1 + this |w| [deg/s])");
+}
+
 // Offset, mounting, gyro scale and the OTS noise's growth, from the motion after the rest.
 void fit_motion(Characterisation& c, const Recording& rec, const sensors::SampleStream& stream, TimeNs rest_end,
                 const CharacteriseSettings& set) {
@@ -245,38 +281,7 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
     warn(c, "calibration.mounting_error_deg and imu2.gyro.scale_factor left out: " + why);
   }
 
-  // 3. The OTS noise: sigma(w) = sigma0 (1 + c |w|).
-  if (!m.ots_noise) {
-    warn(c, "the OTS noise in motion was not estimated: " + m.ots_noise_note);
-    return;
-  }
-  try {
-    c.ots_growth = ch::fit_ots_noise_growth(m.ots_noise->bins, c.ots_still);
-  } catch (const std::invalid_argument& x) {
-    warn(c, std::string("the OTS noise's growth with speed was not fitted: ") + x.what());
-    return;
-  }
-  const ch::OtsNoiseGrowth& g = *c.ots_growth;
-  if (!(g.sigma0_rad > 0))
-    throw std::invalid_argument(fmt::format("the OTS noise line through the speed bins meets zero speed at {:.4g} deg: "
-                                            "no positive noise at rest fits the pose model",
-                                            g.sigma0_rad * kDegPerRad));
-  c.ots.model = OtsSpec::Model::kPose;
-  c.ots.orientation_noise_deg = g.sigma0_rad * kDegPerRad;
-  add(c, "ots.model", {}, {}, "", true, "pose: the noise on the reported orientation, per axis");
-  add(c, "ots.orientation_noise_deg", {c.ots.orientation_noise_deg}, {g.sigma0_sigma_rad * kDegPerRad}, "deg", true,
-      c.ots_still.n >= 10 ? "sigma0 of the line through the rest and the speed bins" : "sigma0 of the line through the speed bins");
-  // Per rad/s -> per deg/s (the runner's conversion, inverted).
-  double per_deg = g.growth_per_rad_s * kRadPerDeg;
-  const double per_deg_sigma = g.growth_sigma_per_rad_s * kRadPerDeg;
-  if (per_deg < 0) {
-    warn(c, fmt::format("the OTS noise falls with speed ({:.3g} +- {:.3g} per deg/s): written as 0", per_deg, per_deg_sigma));
-    per_deg = 0;
-  }
-  require_range(per_deg, 0, 10, "ots.motion_noise_per_deg_s", "the OTS noise's growth with speed");
-  c.ots.motion_noise_per_deg_s = per_deg;
-  add(c, "ots.motion_noise_per_deg_s", {per_deg}, {per_deg_sigma}, "per deg/s", true,
-      "sigma(w) = orientation_noise_deg (1 + this |w| [deg/s])");
+  fit_ots_growth(c);
 }
 
 }  // namespace
@@ -311,8 +316,20 @@ Characterisation characterise(const Recording& rec, const CharacteriseSettings& 
     }
   c.imu_rate = ch::stream_rate(t);
   require_range(c.imu_rate.rate_hz, 1e-9, 10000, "imu2.rate_hz", "the IMU's stamps");
-  c.imu2.rate_hz = c.imu_rate.rate_hz;
-  add(c, "imu2.rate_hz", {c.imu_rate.rate_hz}, {c.imu_rate.sigma_hz}, "Hz", true, "from the stamps");
+  // The simulated IMU samples the testbed's truth: its period must be a whole number of steps.
+  const double steps = 1.0 / (c.imu_rate.rate_hz * set.truth_step_s);
+  const double whole = std::max(1.0, std::round(steps));
+  c.imu2.rate_hz = 1.0 / (whole * set.truth_step_s);
+  if (std::abs(steps - whole) <= 1e-6 * steps) {
+    c.imu2.rate_hz = c.imu_rate.rate_hz;
+    add(c, "imu2.rate_hz", {c.imu_rate.rate_hz}, {c.imu_rate.sigma_hz}, "Hz", true, "from the stamps");
+  } else {
+    const std::string why = fmt::format("the recording's {:.6g} Hz is not a whole number of the simulator's {:g} ms truth "
+                                        "steps: written as the nearest rate it samples, {:.6g} Hz",
+                                        c.imu_rate.rate_hz, set.truth_step_s * 1e3, c.imu2.rate_hz);
+    add(c, "imu2.rate_hz", {c.imu2.rate_hz}, {c.imu_rate.sigma_hz}, "Hz", true, why);
+    warn(c, "imu2.rate_hz: " + why);
+  }
   const std::size_t b = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), rec.t0_ns) - t.begin());
   const std::size_t e = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), rest_end) - t.begin());
   if (e < b + 1000)

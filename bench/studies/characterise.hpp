@@ -24,7 +24,8 @@
 //                                  sigma(w) = sigma0 (1 + c |w|) through the speed bins of the
 //                                  motion residuals (characterise.hpp's fit_ots_noise_growth)
 //   the stamps:
-//       imu2.rate_hz, ots.rate_hz  (with --ots-rate: that rate, as replay thins the stream)
+//       imu2.rate_hz, ots.rate_hz  (with --ots-rate: that rate, as replay thins the stream; the IMU's
+//                                  the nearest the simulator samples, a whole number of its 1 ms steps)
 //       occlusion.dropout_probability   frames missing during movement (the `movement` column, else
 //                                  the gyro above 0.1 rad/s)
 // A figure that cannot be observed in the recording (too short a rest for K, no rotation for the
@@ -53,6 +54,9 @@ struct CharacteriseSettings {
   MotionCalibrationSettings motion;   // the motion calibration, as replay's
   double offset_curve_half_width_s = 0.01;  // the cost curve around the estimate, for the figure
   int offset_curve_points = 81;
+  // The testbed's physics step (models/: MuJoCo's timestep): the simulated IMU samples its truth,
+  // so imu2.rate_hz is written as the nearest rate whose period is a whole number of steps.
+  double truth_step_s = 1e-3;
 };
 
 // One fitted figure: its scenario key (dotted), value and 1 sigma in the key's unit, and whether
