@@ -112,6 +112,8 @@ Json characterise_json(const Characterisation& c) {
     ots["rest_sigma_deg"] = *c.ots_rest_sigma_rad * kDegPerRad;
     ots["rest_frames"] = c.ots_rest_frames;
   }
+  ots["still_frame_to_frame_sigma_deg"] = c.ots_still.sigma_rad * kDegPerRad;
+  ots["still_differences"] = c.ots_still.n;
   if (c.ots_growth) {
     const characterisation::OtsNoiseGrowth& g = *c.ots_growth;
     std::vector<double> r, s, ss;

@@ -318,7 +318,12 @@ Characterisation characterise(const Recording& rec, const CharacteriseSettings& 
   require_range(c.imu_rate.rate_hz, 1e-9, 10000, "imu2.rate_hz", "the IMU's stamps");
   // The simulated IMU samples the testbed's truth: its period must be a whole number of steps.
   const double steps = 1.0 / (c.imu_rate.rate_hz * set.truth_step_s);
-  const double whole = std::max(1.0, std::round(steps));
+  // The nearer in Hz of the two whole step counts around it (285.714 Hz, 3.5 steps: 250 Hz).
+  const double lo = std::max(1.0, std::floor(steps)), hi = std::max(1.0, std::ceil(steps));
+  const double rate_of_lo = 1.0 / (lo * set.truth_step_s), rate_of_hi = 1.0 / (hi * set.truth_step_s);
+  const double whole = std::abs(steps - std::round(steps)) <= 1e-6 * steps ? std::round(steps)
+                       : std::abs(rate_of_lo - c.imu_rate.rate_hz) < std::abs(rate_of_hi - c.imu_rate.rate_hz) ? lo
+                                                                                                          : hi;
   c.imu2.rate_hz = 1.0 / (whole * set.truth_step_s);
   if (std::abs(steps - whole) <= 1e-6 * steps) {
     c.imu2.rate_hz = c.imu_rate.rate_hz;
