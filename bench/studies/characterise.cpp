@@ -45,6 +45,7 @@ struct SensorNoise {
   double n = 0, n_sigma = 0, k = 0, k_sigma = 0;
   bool k_resolved = true, b_interior = true;
   double b_adev_min = 0, b_tau = 0;
+  double b_excess = 0;  // the floor's Allan deviation beyond N and K's there (largest axis)
   Vec3 n_axis = Vec3::Zero();
 };
 SensorNoise sensor_noise(const Characterisation& c, const std::string& sensor) {
@@ -63,8 +64,14 @@ SensorNoise sensor_noise(const Characterisation& c, const std::string& sensor) {
     kbound2 += u.random_walk_sigma * u.random_walk_sigma;
     s.k_resolved = s.k_resolved && u.random_walk_resolved;
     s.b_interior = s.b_interior && !ac.bias_instability_upper_bound;
-    s.b_adev_min = std::max(s.b_adev_min, ac.bias_instability * 0.664);
-    s.b_tau = std::max(s.b_tau, ac.tau_at_min_s);
+    const double adev_min = ac.bias_instability * 0.664, tau = ac.tau_at_min_s;
+    const double nk2 = std::pow(ac.fit.white_density, 2) / tau + std::pow(ac.fit.random_walk, 2) * tau / 3.0;
+    const double excess = adev_min * adev_min > 1.5 * nk2 ? std::sqrt(adev_min * adev_min - nk2) : 0.0;
+    if (excess > s.b_excess) {
+      s.b_excess = excess;
+      s.b_tau = tau;
+    }
+    s.b_adev_min = std::max(s.b_adev_min, adev_min);
   }
   // The RMS over the axes (the model has one density for all three): d rms = sqrt(sum (x_i dx_i)^2) / (3 rms).
   s.n = std::sqrt(n2 / 3.0);
@@ -111,17 +118,19 @@ void fit_imu_noise(Characterisation& c, const std::vector<Vec3>& gyro, const std
       warn(c, kind + "_random_walk " + why);
     }
     if (!is_gyro) continue;
-    if (s.b_interior && s.b_tau > 0) {
-      const double sigma = s.b_adev_min / kGmPeakAdev, tau = s.b_tau / kGmPeakTau;
+    if (s.b_interior && s.b_excess > 0) {
+      const double sigma = s.b_excess / kGmPeakAdev, tau = s.b_tau / kGmPeakTau;
       c.imu2.gyro.bias_instability_sigma = Vec3::Constant(sigma);
       c.imu2.gyro.bias_instability_tau_s = Vec3::Constant(tau);
       add(c, "imu2.gyro.bias_instability_deg_s", {sigma * kDegPerRad}, {sigma * kDegPerRad * 0.5}, "deg/s", true,
-          "from the Allan minimum, a Gauss-Markov bias (largest axis; sigma a factor-2 guess)");
+          "the Allan floor beyond N and K as a Gauss-Markov bias (largest axis; sigma a factor-2 guess)");
       add(c, "imu2.gyro.bias_instability_tau_s", {tau}, {tau * 0.5}, "s", true, "tau at the minimum / 1.89");
     } else {
-      const std::string why = fmt::format("not seen in {:.1f} s of rest (the Allan curve falls to its end); the "
-                                          "scenario's default stays",
-                                          rest);
+      const std::string why = !s.b_interior ? fmt::format("not seen in {:.1f} s of rest (the Allan curve falls to its "
+                                                          "end); the scenario's default stays",
+                                                          rest)
+                                            : "the curve's floor is N and K's crossing, nothing beyond them; the "
+                                              "scenario's default stays";
       add(c, "imu2.gyro.bias_instability_deg_s", {s.b_adev_min / kGmPeakAdev * kDegPerRad}, {0.0}, "deg/s", false, why);
     }
   }

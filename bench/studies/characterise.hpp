@@ -9,8 +9,8 @@
 //       imu2.gyroscope_noise_density, imu2.accelerometer_noise_density   white noise N, RMS of the axes
 //       imu2.gyroscope_random_walk, imu2.accelerometer_random_walk      K, only when the curve shows it
 //       imu2.gyro.bias_instability_deg_s / _tau_s                        a Gauss-Markov bias from the
-//           curve's minimum (sigma_A,max = 0.6174 sigma at tau = 1.8926 T), only when the minimum is
-//           inside the curve
+//           curve's minimum less what N and K give there (sigma_A,max = 0.6174 sigma at tau = 1.8926 T),
+//           only when the minimum is inside the curve and 1.5x above N and K's variance there
 //     the mean rate: imu2.gyro.turn_on_bias_deg_s (turn_on_bias_sigma_deg_s: 0, it is measured)
 //     the OTS at rest: the frames' spread (JSON and a comment: the pose model has one sigma, from motion)
 //   the visible motion after the rest (real_rig.hpp's calibrate_from_motion, as replay does):

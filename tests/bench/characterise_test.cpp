@@ -23,6 +23,7 @@ namespace {
 struct Known {
   double rest_s = 60.0, motion_s = 180.0;
   double gyro_density = 1.2e-4;    // [rad/s/sqrt(Hz)]
+  double gyro_random_walk = 1e-6;  // [rad/s^2/sqrt(Hz)]: not seen in a minute
   double accel_density = 2.5e-3;   // [m/s^2/sqrt(Hz)]
   double offset_s = 0.007;         // IMU stamps late by this
   Vec3 mounting_error_deg = Vec3(0.3, -0.2, 0.25);  // what the given R_MI2 is off by
@@ -77,7 +78,7 @@ Simulated simulate(const Known& k, std::uint64_t seed) {
   p.imu1 = sensors::ImuParams::ideal(k.imu_rate);
   p.imu2 = sensors::ImuParams::ideal(k.imu_rate);
   p.imu2.gyroscope_noise_density = k.gyro_density;
-  p.imu2.gyroscope_random_walk = 1e-6;
+  p.imu2.gyroscope_random_walk = k.gyro_random_walk;
   p.imu2.accelerometer_noise_density = k.accel_density;
   p.imu2.gyro.turn_on_bias = Vec3(0.01, -0.005, 0.02);
   p.imu2.gyro.scale_factor = k.scale;
@@ -188,3 +189,24 @@ TEST_CASE("characterise leaves out what a recording cannot show and refuses a re
   CHECK_NOTHROW(check_fragment_loads(yaml));
 }
 
+
+TEST_CASE("characterise writes the gyro random walk when a long still start resolves it", "[characterise]") {
+  Known k;
+  k.rest_s = 1200;
+  k.motion_s = 0;
+  k.imu_rate = 100;
+  k.gyro_random_walk = 2e-5;
+  const Simulated sim = simulate(k, 8);
+  CharacteriseSettings set;
+  set.rest_s = 1190.0;
+  const Characterisation c = characterise(sim.rec, set, "simulated");
+  const FittedFigure& f = figure(c, "imu2.gyroscope_random_walk");
+  INFO(characterise_table(c));
+  REQUIRE(f.written);
+  CHECK(c.imu2.gyroscope_random_walk == Approx(k.gyro_random_walk).epsilon(0.3));
+  CHECK(std::abs(c.imu2.gyroscope_random_walk - k.gyro_random_walk) < 3 * f.sigma[0]);
+  CHECK(c.imu2.gyroscope_noise_density == Approx(k.gyro_density).epsilon(0.05));
+  CHECK(characterised_yaml(c).find("\n  gyroscope_random_walk: ") != std::string::npos);
+  // No Gauss-Markov bias was simulated: the curve's floor is where N and K cross, not a bias instability.
+  CHECK_FALSE(figure(c, "imu2.gyro.bias_instability_deg_s").written);
+}
