@@ -187,6 +187,11 @@ TEST_CASE("characterise leaves out what a recording cannot show and refuses a re
   CHECK(yaml.find("\n  mounting_error_deg:") == std::string::npos);
   CHECK(yaml.find("# not written: imu2.clock_offset_ms") != std::string::npos);
   CHECK_NOTHROW(check_fragment_loads(yaml));
+  // A white noise no IMU has at rest (a rest that is not still, or wrong units) is an error.
+  k.gyro_density = 0.2;
+  sim = simulate(k, 7);
+  CHECK_THROWS_WITH(characterise(sim.rec, set, "simulated"), Catch::Contains("gyroscope white noise over the rest") &&
+                                                                Catch::Contains("beyond any IMU at rest"));
 }
 
 
