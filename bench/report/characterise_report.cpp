@@ -57,12 +57,6 @@ std::string select_keys(const std::string& yaml, const std::map<std::string, std
   return out;
 }
 
-const FittedFigure* find(const Characterisation& c, const std::string& key) {
-  for (const FittedFigure& f : c.figures)
-    if (f.key == key) return &f;
-  return nullptr;
-}
-
 }  // namespace
 
 std::string characterised_yaml(const Characterisation& c) {
@@ -256,7 +250,6 @@ std::string characterise_table(const Characterisation& c) {
     t += fmt::format("  {:<38} {:<34} {:<26} {}\n", f.key, values_text(f.value) + (f.unit.empty() ? "" : " " + f.unit),
                      values_text(f.sigma), f.written ? "yes" : "no");
   }
-  (void)find;
   return t;
 }
 
