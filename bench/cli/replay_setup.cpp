@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "bench/cli/cli_common.hpp"
+#include "bench/cli/recording_options.hpp"
 #include "bench/io/hdf5_recording.hpp"
 #include "bench/studies/real_rig.hpp"
 #include "fusion/calibration/static_detection.hpp"
@@ -163,46 +164,6 @@ bench::ReplaySettings replay_settings(const Args& args, const std::string& cmd, 
 
 
 
-// --imu/--ots, and what each column mapping applies to.
-bench::RecordingFiles recording_files(const Args& args, const std::string& cmd) {
-  bench::RecordingFiles files;
-  files.read.max_bad_fraction = args.get_double("max-bad-fraction");
-  if (args.has("hdf5")) {
-    for (const char* key : {"imu", "ots", "imu1", "truth", "imu-columns", "ots-columns", "truth-columns", "format"})
-      if (args.has(key))
-        throw UsageError((cmd + ": --hdf5 holds both streams: --") + key + " cannot go with it");
-    files.hdf5 = args.get("hdf5");
-    files.hdf5_layout = args.get("hdf5-layout");
-    recording::Hdf5Layout::parse(files.hdf5_layout);  // a bad layout before anything is read
-    return files;
-  }
-  if (args.has("hdf5-layout")) throw UsageError(cmd + ": --hdf5-layout describes --hdf5 FILE, which is not given");
-  if (!args.has("imu") || !args.has("ots"))
-    throw UsageError(cmd + ": give the recording as --imu FILE and --ots FILE, or as --hdf5 FILE");
-  files.imu = args.get("imu");
-  if (args.has("imu-columns")) files.imu_columns = recording::ColumnMapping::parse(args.get("imu-columns"));
-  if (args.has("imu1")) {
-    if (!files.imu_columns) throw UsageError(cmd + ": --imu1 needs --imu-columns (otsimu's imu.csv holds both IMUs)");
-    files.imu1 = args.get("imu1");
-  }
-  files.ots = args.get("ots");
-  const std::string format = args.get("format");
-  files.ots_format = format == "csv" ? bench::PoseFileFormat::kCsv
-                     : format == "poses" ? bench::PoseFileFormat::kPoses
-                                         : bench::PoseFileFormat::kOtsimu;
-  // A mapping that the chosen format would ignore is an error, not a silent default.
-  for (const char* key : {"ots-columns", "truth-columns"})
-    if (args.has(key) && files.ots_format != bench::PoseFileFormat::kCsv)
-      throw UsageError((cmd + ": --") + key + " describes a generic CSV: it needs --format csv (now --format " +
-                       format + ")");
-  if (args.has("ots-columns")) files.ots_columns = recording::ColumnMapping::parse(args.get("ots-columns"));
-  if (args.has("truth-columns")) files.truth_columns = recording::ColumnMapping::parse(args.get("truth-columns"));
-  if (files.ots_format == bench::PoseFileFormat::kCsv && !files.ots_columns)
-    throw UsageError(cmd + ": --format csv needs --ots-columns SPEC");
-  if (args.has("truth")) files.truth = args.get("truth");
-  return files;
-}
-
 bench::FaultInjection fault_injection(const Args& args, TimeNs default_from_ns, TimeNs t0_ns) {
   bench::FaultInjection f;
   if (args.has("inject-bias-step")) f.bias_step_rad_s = *parse_vec3(args.get("inject-bias-step")) * kRadPerDeg;
@@ -216,22 +177,8 @@ bench::FaultInjection fault_injection(const Args& args, TimeNs default_from_ns, 
 }  // namespace
 
 void add_replay_options(CLI::App& c, bool sensors_option) {
-  c.add_option("--imu", "IMU file: otsimu imu.csv (both IMUs), or IMU2 as CSV with --imu-columns")->type_name("FILE");
-  c.add_option("--imu1", "IMU1 (on the OTS) as CSV with the same --imu-columns")->type_name("FILE");
-  c.add_option("--ots", "OTS poses of the marker, in --format")->type_name("FILE");
-  c.add_option("--hdf5", "instead of --imu/--ots: one HDF5 file with both streams (e.g. a BROAD trial)")->type_name("FILE");
-  c.add_option("--hdf5-layout", "its dataset names: 'broad', or gyro=D,accel=D,quat=D[:xyzw],pos=D,movement=D,rate=ATTR")->type_name("SPEC")->default_str("broad");
-  c.add_option("--truth", "independent reference orientation, in --format (otsimu: truth.csv)")->type_name("FILE");
-  c.add_option("--format", "layout of --ots and --truth")->type_name("NAME")->check(choices({"otsimu", "csv", "poses"}))->default_str("otsimu");
-  c.add_option("--imu-columns", "column mapping of a generic IMU CSV (grammar in scenarios/README.md)")->type_name("SPEC");
-  c.add_option("--ots-columns", "column mapping of a generic OTS CSV (--format csv)")->type_name("SPEC");
-  c.add_option("--truth-columns", "column mapping of a generic truth CSV (default: --ots-columns)")->type_name("SPEC");
-  c.add_option("--calibration", "R_MI2, R_OI1, accelerometer biases, tip, rest (YAML; or calibrate's calibration.json)")->type_name("FILE");
+  add_recording_options(c, /*with_truth=*/true);
   c.add_option("--tip", "pivot.yaml of `otsimu pivot` (tip offset for the tip error)")->type_name("FILE");
-  c.add_option("--rest", "start-up rest from the recording's start [s], or auto: the still start found from the data")->type_name("S|auto")->check(check([](std::string_view v) {
-        double x = 0;
-        return v == "auto" || (parse_number(v, x) && x >= 0) ? "" : "expects seconds >= 0 or 'auto'";
-      }));
   if (sensors_option) c.add_option("--sensors", "a scenario describing the sensors and filter tuning (imu, ots, filters)")->type_name("SCENARIO");
   c.add_option("--imu-params", "Kalibr imu.yaml with the IMU noise densities (e.g. from `otsimu allan`)")->type_name("FILE");
   c.add_option("--ots-noise-deg", "the filters' OTS orientation noise, 1 sigma per axis [deg]")->type_name("SIGMA")->check(number(0, 90, true));
@@ -249,7 +196,6 @@ void add_replay_options(CLI::App& c, bool sensors_option) {
   c.add_option("--inject-dropouts", "fault: hide each visible OTS frame after --inject-from with probability P")->type_name("P")->check(number(0, 1));
   c.add_option("--inject-from", "when the faults start [s from the recording's start] (default: the end of the rest)")->type_name("S")->check(number(0));
   c.add_option("--seed", "seed of the injected drop-outs")->type_name("N")->check(integer(0))->default_str("1");
-  c.add_option("--max-bad-fraction", "reject a file when more of its rows than this are bad")->type_name("F")->check(number(0, 1))->default_str("0.5");
 }
 
 ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::Scenario* sensors) {
@@ -259,7 +205,7 @@ ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::
   std::vector<std::pair<double, double>> windows;
   for (const std::string& w : args.get_all("occlude")) windows.push_back(*parse_window(w));
   ReplayJob job;
-  job.files = recording_files(args, cmd);
+  job.files = recording_files(args, cmd, /*with_truth=*/true);
   const bench::RecordingFiles& files = job.files;
 
   bench::ReplayCalibration& cal = job.calibration;
@@ -268,14 +214,7 @@ ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::
 
   job.recording = bench::read_recording(files);
   const bench::Recording& rec = job.recording;
-  for (const recording::ReadReport& r : rec.reports)
-    if (r.skipped_rows() > 0)
-      std::cerr << cmd << ": " << r.source << ": skipped " << r.skipped_rows() << " of " << r.data_rows
-                << " rows:\n  " << [&] {
-                     std::string s = r.summary();
-                     for (std::size_t p = s.find('\n'); p != std::string::npos; p = s.find('\n', p + 3)) s.replace(p, 1, "\n  ");
-                     return s;
-                   }() << "\n";
+  report_skipped_rows(rec, cmd);
 
   // The start-up rest: given, from the calibration file, found in the data, or 5 s.
   std::string rest_source;
