@@ -15,6 +15,7 @@
 #include "fusion/filters/filters.hpp"
 #include "fusion/so3.hpp"
 #include "sim/ots_pose.hpp"
+#include "sim/recorded_truth.hpp"
 #include "sim/sensors/ots_model.hpp"
 #include "sim/testbed.hpp"
 #include "sim/truth_recorder.hpp"
@@ -34,6 +35,7 @@ sim::AxisMotion platter_motion(const MotionSpec& m) {
       return sim::Sine{m.amplitude_deg * kRadPerDeg, m.period_s, m.phase_deg * kRadPerDeg, 0.0};
     case MotionSpec::Type::kRamp: return sim::ConstantRate{0.0, m.rate_deg_s * kRadPerDeg};
     case MotionSpec::Type::kSteps: break;
+    case MotionSpec::Type::kRecorded: break;  // not a stage motion (prepare_recorded_variant)
   }
   return sim::Hold{0.0};
 }
@@ -86,6 +88,67 @@ std::pair<std::size_t, std::size_t> stamp_range(const std::vector<ImuSample>& im
 }
 
 
+// A model built for recorded motion (models/handheld.xml): its marker is a mocap body.
+bool marker_is_mocap(const sim::Model& model) {
+  if (!model) return false;
+  const int b = mj_name2id(model.get(), mjOBJ_BODY, sim::TestbedNames::marker_body);
+  return b >= 0 && model->body_mocapid[b] >= 0;
+}
+
+// The OTS sensor model's settings and the IMUs' truth at their readings: what every variant
+// derives from its tracking truth.
+void prepare_sensors(const Scenario& s, VariantSetup& setup) {
+  sensors::OtsParams ots = ots_params(s.ots);
+  const sensors::OtsParams ots_cal = ots;
+  if (s.experiment == Experiment::kTracking) {
+    if (s.occlusion.schedule_window) ots.occlusion.windows.push_back({s.occlusion_start_s(), s.occlusion_end_s()});
+    for (const auto& [a, b] : s.occlusion.extra_windows_s) ots.occlusion.windows.push_back({a, b});
+    ots.occlusion.dropout.frame_probability = s.occlusion.dropout_probability;
+  }
+  setup.tracking_sensors = {s.imu1, s.imu2, ots};
+  setup.tracking_inputs = sensors::sensor_inputs(setup.tracking, setup.tracking_sensors);
+  setup.calibration_sensors = {s.imu1, s.imu2, ots_cal};
+  const TruthSample& first = setup.tracking.samples.front();
+  setup.ots_cov_theta_O =
+      sensors::predicted_covariance(ots, setup.tracking.rig, first.q_OM, first.p_OM_O).theta_O;
+}
+
+// motion.type recorded: the hand-held rig (models/handheld.xml) along the scenario's fitted
+// recording (sim/recorded_truth.hpp), the truth step dividing both IMU periods; no calibration
+// sequence (the scenario loader asks for calibration.source: truth).
+VariantSetup prepare_recorded_variant(const Scenario& s, const VariantSetup* previous) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!s.motion.recorded) throw std::invalid_argument("prepare_variant: the recorded motion of '" + s.label + "' was not loaded");
+  VariantSetup setup;
+  const std::string path = sim::default_handheld_model_path();
+  sim::World world = previous && marker_is_mocap(previous->model) ? sim::World(previous->model, path)
+                                                                   : sim::World::load(path);
+  setup.model = world.shared_model();
+  sim::Testbed testbed(world);
+  sim::RecordedTruthOptions o;
+  o.duration_ns = s_to_ns(s.duration_s());
+  o.dt_ns = sim::recorded_truth_step_ns({s_to_ns(1.0 / s.imu1.rate_hz), s_to_ns(1.0 / s.imu2.rate_hz)});
+  o.origin_ns = s.motion.recorded_origin_ns;
+  if (s.motion.frame == MotionSpec::Frame::kPlacement)
+    o.ots = sim::look_at(s.ots.placement.position_m, s.ots.placement.look_at_m);
+  for (const auto& [t, p] : s.hand.path) o.hand.push_back({s_to_ns(t), p});
+  o.line_of_sight = s.occlusion.line_of_sight;
+  o.line_of_sight_period_ns = std::max<TimeNs>(1, 5'000'000 / o.dt_ns) * o.dt_ns;  // ~5 ms, as the stage's
+  setup.tracking = sim::record_recorded_truth(testbed, *s.motion.recorded, o);
+  // The scene as the clips read it (the OTS pose, the hand).
+  setup.tracking_options.duration_ns = o.duration_ns;
+  setup.tracking_options.warmup_ns = 0;
+  setup.tracking_options.ots = o.ots ? *o.ots : testbed.model_ots_pose();
+  setup.tracking_options.hand = o.hand;
+  setup.tracking_options.line_of_sight = o.line_of_sight;
+  setup.tracking_start_ns = s_to_ns(s.rest_s);
+  setup.occlusion_start_ns = s_to_ns(s.occlusion_start_s());
+  setup.occlusion_end_ns = s_to_ns(s.occlusion_end_s());
+  prepare_sensors(s, setup);
+  setup.physics_s = seconds_since(t0);
+  return setup;
+}
+
 }  // namespace
 
 const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
@@ -95,10 +158,11 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
 }
 
 VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bool with_calibration) {
+  if (s.motion.type == MotionSpec::Type::kRecorded) return prepare_recorded_variant(s, previous);
   const auto t0 = std::chrono::steady_clock::now();
   VariantSetup setup;
   // The model is compiled once per run of the harness, then shared (fresh data per variant).
-  sim::World world = previous && previous->model
+  sim::World world = previous && previous->model && !marker_is_mocap(previous->model)
                          ? sim::World(previous->model, sim::default_testbed_model_path())
                          : sim::World::load(sim::default_testbed_model_path());
   setup.model = world.shared_model();
@@ -119,20 +183,7 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
   setup.occlusion_start_ns = s_to_ns(s.occlusion_start_s());
   setup.occlusion_end_ns = s_to_ns(s.occlusion_end_s());
 
-  sensors::OtsParams ots = ots_params(s.ots);
-  sensors::OtsParams ots_cal = ots;
-  if (s.experiment == Experiment::kTracking) {
-    if (s.occlusion.schedule_window) ots.occlusion.windows.push_back({s.occlusion_start_s(), s.occlusion_end_s()});
-    for (const auto& [a, b] : s.occlusion.extra_windows_s) ots.occlusion.windows.push_back({a, b});
-    ots.occlusion.dropout.frame_probability = s.occlusion.dropout_probability;
-  }
-  setup.tracking_sensors = {s.imu1, s.imu2, ots};
-  setup.tracking_inputs = sensors::sensor_inputs(setup.tracking, setup.tracking_sensors);
-  setup.calibration_sensors = {s.imu1, s.imu2, ots_cal};
-
-  const TruthSample& first = setup.tracking.samples.front();
-  setup.ots_cov_theta_O =
-      sensors::predicted_covariance(ots, setup.tracking.rig, first.q_OM, first.p_OM_O).theta_O;
+  prepare_sensors(s, setup);
 
   const bool need_calibration = with_calibration && (s.experiment == Experiment::kCalibration ||
                                                     s.calibration.source == CalibrationSpec::Source::kEstimated);

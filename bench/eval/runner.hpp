@@ -83,6 +83,10 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns);
 // calibration truth when the calibration settings agree.
 // `with_calibration` = false skips the calibration sequence (for `otsimu simulate`, which writes
 // only the tracking streams).
+// A recorded motion (motion.type recorded) instead records the hand-held rig (models/handheld.xml)
+// along the scenario's fitted recording (sim/recorded_truth.hpp): truth t = 0 is the recording's
+// instant motion.recorded_origin_ns, the step the largest divisor (<= 1 ms) of both IMU periods,
+// no calibration sequence (the loader asks for calibration.source: truth).
 VariantSetup prepare_variant(const Scenario& scenario, const VariantSetup* previous = nullptr,
                              bool with_calibration = true);
 

@@ -6,7 +6,9 @@
 #include <system_error>
 
 #include "bench/scenario/archive.hpp"
+#include "bench/scenario/recorded_source.hpp"
 #include "bench/scenario/yaml_strict.hpp"
+#include "sim/recorded_truth.hpp"
 
 namespace otsimu::bench {
 namespace {
@@ -25,27 +27,62 @@ bool valid_name(const std::string& n) {
 
 using Archive = YamlReadArchive;
 
+std::filesystem::path existing_file(Archive* a, std::string_view key, const std::string& name);
+
 void read_imu(Archive* a, sensors::ImuParams& p) {
   // `kalibr: imu.yaml` (relative to the file that says it): the noise densities and rate of a
   // Kalibr IMU file become the defaults of the keys below, so explicit keys beside it win.
   if (a->Has("kalibr")) {
     std::string name;
     a->Visit(MakeNameValue("kalibr", &name));
-    std::filesystem::path path(name);
-    if (path.is_relative()) path = std::filesystem::path(a->reader().location_of("kalibr").file).parent_path() / path;
     // Without throwing: a name the file system refuses (too long, a loop) is this key's error.
-    std::error_code ec;
-    const std::filesystem::file_status st = std::filesystem::status(path, ec);
-    if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
-      a->Fail("kalibr", "cannot read " + path.string() + ": " + ec.message());
-    if (!std::filesystem::is_regular_file(st)) a->Fail("kalibr", "no such file: " + path.string());
-    apply_kalibr_imu(load_kalibr_imu(path), p);
+    apply_kalibr_imu(load_kalibr_imu(existing_file(a, "kalibr", name)), p);
   }
   p.Serialize(a);
   // A rate from the Kalibr file is a default the range of `rate_hz` does not see.
   if (p.rate_hz > kMaxImuRateHz)
     a->Fail("kalibr", "update_rate = " + std::to_string(p.rate_hz) + " is above the simulator's " +
                           std::to_string(static_cast<int>(kMaxImuRateHz)) + " Hz");
+}
+
+// A key's file path, relative to the file that says it; a name the file system refuses, or no
+// regular file there, is that key's error.
+std::filesystem::path existing_file(Archive* a, std::string_view key, const std::string& name) {
+  std::filesystem::path path(name);
+  if (path.is_relative()) path = std::filesystem::path(a->reader().location_of(key).file).parent_path() / path;
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+    a->Fail(key, "cannot read " + path.string() + ": " + ec.message());
+  if (!std::filesystem::is_regular_file(st)) a->Fail(key, "no such file: " + path.string());
+  return path;
+}
+
+// motion.type recorded: the file read and fitted now (recorded_source.hpp), its errors this
+// key's; a tracking run whose start-up rest lies within the span.
+void read_recorded_motion(Archive* m, Scenario& s) {
+  const char* key = s.motion.hdf5.empty() ? "file" : "hdf5";
+  if (s.experiment != Experiment::kTracking) m->Fail("type", "a recorded motion is for tracking experiments only");
+  const std::filesystem::path path = existing_file(m, key, s.motion.hdf5.empty() ? s.motion.file : s.motion.hdf5);
+  try {
+    load_recorded_motion(s.motion, path);
+  } catch (const std::exception& e) {
+    m->Fail(key, e.what());
+  }
+  if (s.rest_s >= s.motion.recorded_span_s)
+    m->Fail("rest_s", "is " + std::to_string(s.rest_s) + " s, not within the recorded motion's span of " +
+                          std::to_string(s.motion.recorded_span_s) + " s");
+}
+
+// A recorded motion's truth step must divide both IMU periods (sim/recorded_truth.hpp); IMUs of
+// unrelated rates leave only a step too fine to record.
+void check_recorded_rates(Archive* r, const Scenario& s) {
+  const TimeNs p1 = s_to_ns(1.0 / s.imu1.rate_hz), p2 = s_to_ns(1.0 / s.imu2.rate_hz);
+  const TimeNs dt = sim::recorded_truth_step_ns({p1, p2});
+  if (dt < 100'000)
+    r->Fail(r->Has("imu1") ? "imu1" : "imu", "the IMU periods " + std::to_string(p1) + " and " + std::to_string(p2) +
+                                 " ns have no common truth step of at least 0.1 ms (a recorded motion's truth is "
+                                 "sampled at one step dividing both): give imu1 and imu2 the same rate_hz");
 }
 
 bool known_filter(const std::string& name) { return name == "paper" || name == "eskf" || name == "gyro"; }
@@ -118,7 +155,8 @@ void read_top_level_tuning(Archive* root, Scenario& s) {
 }
 
 void read_occlusion(Archive* o, Scenario& s) {
-  s.occlusion.Serialize(o, s.rest_s);
+  const bool recorded = s.motion.type == MotionSpec::Type::kRecorded;
+  s.occlusion.Serialize(o, s.rest_s, recorded ? s.motion.recorded_span_s : 0.0);
   const double samples = (s.settle_s + s.duration_s()) * std::max(s.imu1.rate_hz, s.imu2.rate_hz);
   if (samples > kMaxImuSamples)
     o->Fail("window_s", "the run of " + std::to_string(s.settle_s + s.duration_s()) + " s at the IMU rate gives " +
@@ -132,6 +170,9 @@ void read_calibration(Archive* c, Scenario& s) {
   // The static pose sequence is simulated at the IMU rate like the tracking run: the same limit.
   const double sequence_s = cal.poses * (cal.settle_s + cal.record_s);
   const bool simulated = s.experiment == Experiment::kCalibration || cal.source == CalibrationSpec::Source::kEstimated;
+  if (s.motion.type == MotionSpec::Type::kRecorded && cal.source == CalibrationSpec::Source::kEstimated)
+    c->Fail("source", "a recorded motion has no calibration sequence (the hand-held rig has no stage): set "
+                      "calibration.source: truth");
   if (simulated && sequence_s > kMaxRunS)
     c->Fail("poses", "the pose sequence (poses x (settle_s + record_s) = " + std::to_string(sequence_s) +
                          " s) is longer than the " + std::to_string(static_cast<int>(kMaxRunS)) + " s limit");
@@ -157,6 +198,7 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
   r->VisitMap("motion", [&](Archive* m) {
     m->Visit(MakeNameValue("rest_s", &s.rest_s).in(run_time()));
     s.motion.Serialize(m);
+    if (s.motion.type == MotionSpec::Type::kRecorded) read_recorded_motion(m, s);
   });
   r->Visit(MakeNameValue("ots", &s.ots));
   sensors::ImuParams base;
@@ -172,6 +214,7 @@ Scenario read_scenario(const ConfigNode& tree, const std::filesystem::path& file
   } catch (const std::invalid_argument& e) {
     r->Fail("imu", e.what());
   }
+  if (s.motion.type == MotionSpec::Type::kRecorded) check_recorded_rates(r, s);
   if (s.experiment == Experiment::kTracking) r->VisitMap("occlusion", [&](Archive* o) { read_occlusion(o, s); });
   if (r->Has("hand")) r->Visit(MakeNameValue("hand", &s.hand));
   r->VisitMap("calibration", [&](Archive* c) { read_calibration(c, s); });

@@ -4,6 +4,7 @@
 // its label, the values it sweeps and the effective settings (defaults filled in) for the report.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -14,6 +15,7 @@
 #include "fusion/filters/noise.hpp"
 #include "fusion/name_value.hpp"
 #include "fusion/types.hpp"
+#include "sim/recorded_motion.hpp"
 #include "sim/sensors/imu_model.hpp"
 
 namespace otsimu::bench {
@@ -38,9 +40,10 @@ enum class Experiment { kTracking, kCalibration };
 inline constexpr std::pair<std::string_view, Experiment> kExperimentNames[] = {
     {"tracking", Experiment::kTracking}, {"calibration", Experiment::kCalibration}};
 
-// The stage's motion after the start-up rest (platter angle about the vertical).
+// The stage's motion after the start-up rest (platter angle about the vertical), or a recorded
+// hand-held motion replayed in models/handheld.xml (type recorded; sim/recorded_truth.hpp).
 struct MotionSpec {
-  enum class Type { kStatic, kSine, kRamp, kSteps };
+  enum class Type { kStatic, kSine, kRamp, kSteps, kRecorded };
   Type type = Type::kSine;
   double amplitude_deg = 10.0;  // sine
   double period_s = 5.0;        // sine
@@ -52,13 +55,42 @@ struct MotionSpec {
   // moving (Table 5).
   bool moving_during_occlusion = true;
 
-  static constexpr std::pair<std::string_view, Type> kTypeNames[] = {
-      {"static", Type::kStatic}, {"sine", Type::kSine}, {"ramp", Type::kRamp}, {"steps", Type::kSteps}};
+  // recorded: the pose series of one file (paths relative to the scenario file that names them),
+  // either an HDF5 recording (bench/io/hdf5_recording.hpp, `hdf5_layout` its layout spec) or
+  // otsimu's own truth.csv / ots.csv (`format: otsimu`; which one from the header).
+  enum class Format { kOtsimu };
+  // The frame of the recorded poses: world (the OTS stands at W's origin, O = W, gravity along
+  // -z_O: BROAD's ENU frame) or placement (the OTS at ots.placement, as in the testbed whose
+  // truth.csv is replayed).
+  enum class Frame { kWorld, kPlacement };
+  std::string hdf5;
+  std::string hdf5_layout = "broad";
+  std::string file;
+  Format format = Format::kOtsimu;
+  Frame frame = Frame::kWorld;
+  double knot_s = 0.05;          // spline knot spacing [s] (sim/recorded_motion.hpp)
+  std::optional<double> from_s;  // replayed part [from_s, to_s] of the recording, seconds from
+  std::optional<double> to_s;    // its first sample; t = 0 of the run is from_s
+  // Filled when the scenario is loaded (not keys): the fitted motion, the recording's clock
+  // reading at t = 0 of the run, the replayed span and the file read.
+  std::shared_ptr<const sim::RecordedMotion> recorded;
+  TimeNs recorded_origin_ns = 0;
+  double recorded_span_s = 0.0;
+  std::filesystem::path recorded_path;
+
+  static constexpr std::pair<std::string_view, Type> kTypeNames[] = {{"static", Type::kStatic},
+                                                                     {"sine", Type::kSine},
+                                                                     {"ramp", Type::kRamp},
+                                                                     {"steps", Type::kSteps},
+                                                                     {"recorded", Type::kRecorded}};
+  static constexpr std::pair<std::string_view, Format> kFormatNames[] = {{"otsimu", Format::kOtsimu}};
+  static constexpr std::pair<std::string_view, Frame> kFrameNames[] = {{"world", Frame::kWorld},
+                                                                       {"placement", Frame::kPlacement}};
   // The keys of the type's motion only; the others are unknown keys.
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit(OTSIMU_NVP(type).names(kTypeNames));
-    a->Visit(OTSIMU_NVP(moving_during_occlusion));
+    if (type != Type::kRecorded) a->Visit(OTSIMU_NVP(moving_during_occlusion));
     if (type == Type::kSine) {
       a->Visit(OTSIMU_NVP(amplitude_deg).in(Range::between(0, 90)));
       a->Visit(OTSIMU_NVP(period_s).in(Range::between(0.2, 1e4)));
@@ -71,7 +103,25 @@ struct MotionSpec {
         st->Visit(MakeNameValue("angle_deg", &step.second).in(Range::between(-180, 180)).required());
         if (k > 0 && step.first <= steps[k - 1].first) st->Fail("t_s", "step times must increase");
       });
+    } else if (type == Type::kRecorded) {
+      serialize_recorded(a);
     }
+  }
+
+ private:
+  template <typename Archive>
+  void serialize_recorded(Archive* a) {
+    a->Visit(OTSIMU_NVP(hdf5));
+    if (!hdf5.empty()) a->Visit(OTSIMU_NVP(hdf5_layout));
+    a->Visit(OTSIMU_NVP(file));
+    if (!file.empty()) a->Visit(OTSIMU_NVP(format).names(kFormatNames));
+    if (hdf5.empty() == file.empty())
+      a->Fail(hdf5.empty() ? "type" : "file", "a recorded motion needs exactly one of `hdf5: PATH` and `file: PATH`");
+    a->Visit(OTSIMU_NVP(frame).names(kFrameNames));
+    a->Visit(OTSIMU_NVP(knot_s).in(Range::between(0.005, 2.0)));
+    a->Visit(OTSIMU_NVP(from_s).in(Range::at_least(0)));
+    a->Visit(OTSIMU_NVP(to_s).in(Range::positive()));
+    if (from_s && to_s && *to_s <= *from_s) a->Fail("to_s", "must be greater than from_s = " + std::to_string(*from_s));
   }
 };
 
@@ -141,16 +191,20 @@ struct OcclusionSpec {
   bool schedule_window = true;
 
   // `rest_s`: the start-up rest before the timeline's visible motion (Scenario::rest_s); the run
-  // ends at rest_s + accumulate_s + window_s, and so must every window.
+  // ends at rest_s + accumulate_s + window_s, and so must every window. `recorded_span_s` > 0: the
+  // run is a recorded motion of that span instead; the measured window must lie within it unless
+  // it is not scheduled (schedule_window: false), and so must every window.
   template <typename Archive>
-  void Serialize(Archive* a, double rest_s = 0.0) {
+  void Serialize(Archive* a, double rest_s = 0.0, double recorded_span_s = 0.0) {
     // No visible motion before the window leaves the filters nothing to accumulate: NaN figures.
     a->Visit(OTSIMU_NVP(accumulate_s).in(run_time(0.0, true)));
     a->Visit(OTSIMU_NVP(window_s).in(run_time(0.1, true)));
-    const double run_end_s = rest_s + accumulate_s + window_s;
-    if (run_end_s > kMaxRunS)
-      a->Fail("window_s", "the run (rest_s + accumulate_s + window_s = " + std::to_string(run_end_s) +
+    const double timeline_end_s = rest_s + accumulate_s + window_s;
+    if (timeline_end_s > kMaxRunS)
+      a->Fail("window_s", "the run (rest_s + accumulate_s + window_s = " + std::to_string(timeline_end_s) +
                               " s) is longer than the " + std::to_string(static_cast<int>(kMaxRunS)) + " s limit");
+    const bool recorded = recorded_span_s > 0;
+    const double run_end_s = recorded ? recorded_span_s : timeline_end_s;
     // Windows of [start_s, end_s] within the run: one past the end hides nothing the metrics see.
     a->VisitMaps("windows", &extra_windows_s, false, [&](auto* w, std::pair<double, double>& win, std::size_t) {
       w->Visit(MakeNameValue("start_s", &win.first).in(Range::at_least(0)).required());
@@ -158,11 +212,16 @@ struct OcclusionSpec {
       if (win.second <= win.first) w->Fail("end_s", "must be greater than start_s = " + std::to_string(win.first));
       if (win.second > run_end_s)
         w->Fail("end_s", "is beyond the run's end at " + std::to_string(run_end_s) +
-                             " s (motion.rest_s + occlusion.accumulate_s + occlusion.window_s)");
+                             (recorded ? " s (the recorded motion's span)"
+                                       : " s (motion.rest_s + occlusion.accumulate_s + occlusion.window_s)"));
     });
     a->Visit(OTSIMU_NVP(dropout_probability).in(Range::between(0, 1)));
     a->Visit(OTSIMU_NVP(line_of_sight));
     a->Visit(OTSIMU_NVP(schedule_window));
+    if (recorded && schedule_window && timeline_end_s > recorded_span_s)
+      a->Fail("window_s", "the measured window ends at rest_s + accumulate_s + window_s = " + std::to_string(timeline_end_s) +
+                              " s, beyond the recorded motion's span of " + std::to_string(recorded_span_s) +
+                              " s; shorten the timeline or set occlusion.schedule_window: false");
   }
 };
 
@@ -303,7 +362,9 @@ struct Scenario {
   // Derived timeline [s]: rest, then visible motion, then the measured window.
   double occlusion_start_s() const { return rest_s + occlusion.accumulate_s; }
   double occlusion_end_s() const { return occlusion_start_s() + occlusion.window_s; }
+  // A recorded motion runs over the replayed span of its recording.
   double duration_s() const {
+    if (motion.type == MotionSpec::Type::kRecorded) return motion.recorded_span_s;
     return experiment == Experiment::kTracking ? occlusion_end_s() : rest_s;
   }
   std::optional<double> paper_value() const;  // this variant's published figure
