@@ -40,7 +40,11 @@ struct PoseSeries {
 };
 
 struct RecordedMotionOptions {
-  double knot_s = 0.05;  // knot spacing: the shortest motion detail the fit keeps [s]
+  // Knot spacing: the shortest motion detail the fit keeps [s]. 25 ms: along BROAD trial 03's
+  // optical poses the fitted rate is then closest to the trial's own gyro (RMS difference 5.8
+  // deg/s of 128; 15 deg/s at 50 ms, which smooths the hand's quick turns, 6.8 at 15 ms, which
+  // starts to follow the tracker's noise).
+  double knot_s = 0.025;
   // Weight of the second-difference penalty, relative to the mean data weight per control point
   // (small: it only bridges gaps and keeps the system definite).
   double penalty = 1e-4;

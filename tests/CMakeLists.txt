@@ -188,6 +188,10 @@ if(TARGET otsimu)
   add_test(NAME cli.broad_short COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/broad_short.sh $<TARGET_FILE:otsimu> ${broad}
     ${CMAKE_CURRENT_BINARY_DIR}/cli_broad_short)
   set_tests_properties(cli.broad_short PROPERTIES LABELS unit)
+  # motion.type: recorded on a 6 s cut of BROAD trial 03: simulate, bench and a missing file.
+  add_test(NAME cli.recorded_motion COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/recorded_motion.sh $<TARGET_FILE:otsimu>
+    ${broad} ${CMAKE_CURRENT_BINARY_DIR}/cli_recorded_motion)
+  set_tests_properties(cli.recorded_motion PROPERTIES LABELS unit)
   # The simulator's real-rig errors: a clock offset found again by replay's calibration from motion.
   add_test(NAME cli.replay_rig_offset COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/replay_rig_offset.sh $<TARGET_FILE:otsimu>
     ${data} ${CMAKE_CURRENT_BINARY_DIR}/cli_replay_rig_offset)

@@ -68,7 +68,7 @@ struct MotionSpec {
   std::string file;
   Format format = Format::kOtsimu;
   Frame frame = Frame::kWorld;
-  double knot_s = 0.05;          // spline knot spacing [s] (sim/recorded_motion.hpp)
+  double knot_s = 0.025;         // spline knot spacing [s] (sim/recorded_motion.hpp)
   std::optional<double> from_s;  // replayed part [from_s, to_s] of the recording, seconds from
   std::optional<double> to_s;    // its first sample; t = 0 of the run is from_s
   // Filled when the scenario is loaded (not keys): the fitted motion, the recording's clock

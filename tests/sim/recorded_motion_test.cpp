@@ -71,7 +71,7 @@ TEST_CASE("The spline of a noiseless recording gives its rates and accelerations
   const RecordedMotion fit(recording(10.0));
   CHECK(fit.begin_ns() == 0);
   CHECK(fit.has_position());
-  CHECK(fit.knot_spacing_s() == Approx(0.05).epsilon(0.01));
+  CHECK(fit.knot_spacing_s() == Approx(0.025).epsilon(0.01));
   CHECK(fit.rms_orientation_residual_rad() < 1e-5);
   CHECK(fit.rms_position_residual_m() < 1e-6);
   double max_q = 0, max_w = 0, max_al = 0, max_p = 0, max_a = 0;
@@ -192,6 +192,6 @@ TEST_CASE("A 200 s recording at 285.7 Hz is fitted in well under a second", "[si
   const auto t0 = std::chrono::steady_clock::now();
   const RecordedMotion fit(s);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  CHECK(fit.control_points() == 4003);
+  CHECK(fit.control_points() == 8003);
   CHECK(wall < 0.5);
 }
