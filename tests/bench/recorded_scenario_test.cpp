@@ -110,6 +110,31 @@ TEST_CASE("A recorded motion's from_s and to_s cut the recording and move t = 0"
   CHECK(so3::angle_between(truth_on_grid(setup.tracking, s_to_ns(1.0)).q_OM, x.q_OM) < 1e-5);
 }
 
+TEST_CASE("The testbed's own truth.csv replayed with frame: placement gives the stage's motion", "[bench][recorded]") {
+  otsimu::testing::TempDir dir("recorded");
+  const auto stage = load_scenario(write(dir.path / "stage.yaml",
+                                         "name: stage\nruns: 1\nmotion: {rest_s: 1, type: sine, amplitude_deg: 10, "
+                                         "period_s: 5}\nocclusion: {accumulate_s: 4, window_s: 2}\n"
+                                         "calibration: {source: truth}\n"));
+  const VariantSetup a = prepare_variant(stage.front());
+  sensors::write_truth_csv(dir.path / "truth.csv", a.tracking.samples);
+  const auto replayed = load_scenario(write(dir.path / "rec.yaml", recorded_yaml("file: truth.csv, frame: placement")));
+  const VariantSetup b = prepare_variant(replayed.front());
+  // The OTS stands where the stage scenario put it: gravity has the same direction in O.
+  CHECK((b.tracking.rig.gravity_dir_O - a.tracking.rig.gravity_dir_O).norm() < 1e-9);
+  double max_w = 0;
+  for (TimeNs t = s_to_ns(2.0); t <= s_to_ns(6.5); t += 5'000'000) {
+    const TruthSample& x = truth_on_grid(a.tracking, t);
+    const TruthSample& y = truth_on_grid(b.tracking, t);
+    max_w = std::max(max_w, (a.tracking.rig.q_MI2 * x.omega_I2_I2 - y.omega_I2_I2).norm());  // both in M
+  }
+  CHECK(max_w < 1e-3);  // rad/s, of 0.22
+  // At rest both IMU2s read g0 up, in M.
+  const TruthSample& x = truth_on_grid(a.tracking, s_to_ns(0.5));
+  const TruthSample& y = truth_on_grid(b.tracking, s_to_ns(0.5));
+  CHECK((a.tracking.rig.q_MI2 * x.f_I2_I2 - y.f_I2_I2).norm() < 1e-6);
+}
+
 TEST_CASE("Recorded motion errors name the file position and the key", "[bench][recorded]") {
   otsimu::testing::TempDir dir("recorded");
   write_truth_csv(dir.path / "rec", 8.0);
