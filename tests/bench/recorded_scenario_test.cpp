@@ -252,4 +252,26 @@ TEST_CASE("BROAD 03: the ideal gyro along the optical trajectory follows the tri
   CHECK(at_offset < 0.75 * finite_difference);
   // Measured: 5.8 of 128 deg/s (4.5 %; most of it about x_I2, the hand's quick turns).
   CHECK(at_offset < 0.06 * motion_rms);
+
+  // The accelerometer: f = R_OM^T (a_O - g_O) with g_O = -g0 z_O (ENU) against the trial's own,
+  // and against gravity alone (what the stage's slow motion would give). Measured: 0.70 m/s^2
+  // against 1.24 m/s^2, and a mean difference of 0.05 m/s^2 (the frame and sign of gravity).
+  double sq_f = 0, sq_g = 0;
+  Vec3 mean = Vec3::Zero();
+  std::size_t n_f = 0;
+  for (const ImuSample& x : rec.imu) {
+    if (!moving(x.t_ns)) continue;
+    const sim::MotionState ms = m.recorded->evaluate(m.recorded_origin_ns + x.t_ns - 2'400'000);
+    const Vec3 up(0, 0, kStandardGravity);
+    const Vec3 d = x.accel_m_s2 - ms.q_OM.conjugate() * (ms.a_O + up);
+    sq_f += d.squaredNorm();
+    mean += d;
+    sq_g += (x.accel_m_s2 - ms.q_OM.conjugate() * up).squaredNorm();
+    ++n_f;
+  }
+  mean /= static_cast<double>(n_f);
+  INFO("accelerometer RMS difference " << std::sqrt(sq_f / static_cast<double>(n_f)) << " m/s^2, gravity alone "
+                                       << std::sqrt(sq_g / static_cast<double>(n_f)) << " m/s^2, mean " << mean.transpose());
+  CHECK(sq_f < 0.36 * sq_g);  // the RMS at most 0.6 of gravity alone's
+  CHECK(mean.norm() < 0.15);
 }
