@@ -11,7 +11,7 @@
 // with a small penalty on the second differences of the control points (a P-spline) so that gaps
 // (frames the tracker lost, NaN) are bridged smoothly and the banded normal equations stay
 // positive definite. Their bandwidth is 3, solved by a banded Cholesky factorisation: O(n) in the
-// number of frames and knots (200 s at 285.7 Hz in a few milliseconds).
+// number of frames and knots (200 s at 285.7 Hz: tens of milliseconds).
 //
 // The evaluation: with p(t) the fitted 4-vector and n = |p|,
 //   q = p / n,  q' = (p' - q n') / n,  q'' = (p'' - 2 q' n' - q n'') / n,
