@@ -1,0 +1,72 @@
+#include "fusion/characterisation/port_estimate.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+namespace otsimu::characterisation {
+
+PortEstimate::PortEstimate(double sigma_perp_m, double min_condition)
+    : sigma_perp_(sigma_perp_m), min_condition_(min_condition) {}
+
+void PortEstimate::reset() {
+  A_.setZero();
+  b_.setZero();
+  c_ = 0.0;
+  origin_.setZero();
+  count_ = 0;
+}
+
+void PortEstimate::add_line(const Vec3& p_O, const Vec3& d_O) {
+  const double n = d_O.norm();
+  if (!(n > 0.0) || !std::isfinite(n) || !p_O.allFinite()) return;
+  const Vec3 d = d_O / n;
+  if (count_ == 0) origin_ = p_O;  // sums about the first point: no cancellation in the residual
+  const Mat3 P = Mat3::Identity() - d * d.transpose();  // projector across the line
+  A_ += P;
+  const Vec3 q = p_O - origin_;
+  const Vec3 Pp = P * q;
+  b_ += Pp;
+  c_ += q.dot(Pp);
+  ++count_;
+}
+
+double PortEstimate::condition() const {
+  if (count_ == 0) return 0.0;
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(A_, Eigen::EigenvaluesOnly);
+  const Vec3 ev = es.eigenvalues();  // ascending
+  return ev[2] > 0.0 ? std::max(ev[0], 0.0) / ev[2] : 0.0;
+}
+
+Vec3 PortEstimate::port() const {
+  if (count_ == 0) return Vec3::Zero();
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(A_);
+  const Vec3 ev = es.eigenvalues();
+  const double cut = ev[2] * 1e-12;
+  Mat3 inv = Mat3::Zero();
+  for (int i = 0; i < 3; ++i)
+    if (ev[i] > cut) inv += es.eigenvectors().col(i) * es.eigenvectors().col(i).transpose() / ev[i];
+  return origin_ + inv * b_;
+}
+
+Mat3 PortEstimate::covariance() const {
+  if (count_ == 0) return Mat3::Zero();
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(A_);
+  const Vec3 ev = es.eigenvalues();
+  const double cut = ev[2] * 1e-12;
+  Mat3 inv = Mat3::Zero();
+  for (int i = 0; i < 3; ++i)
+    if (ev[i] > cut) inv += es.eigenvectors().col(i) * es.eigenvectors().col(i).transpose() / ev[i];
+  return sigma_perp_ * sigma_perp_ * inv;
+}
+
+double PortEstimate::rms_residual_m() const {
+  if (count_ == 0) return 0.0;
+  // J(x) = x^T A x - 2 b^T x + c; at the minimum J = c - b^T x.
+  const Vec3 x = port() - origin_;
+  const double J = x.dot(A_ * x) - 2.0 * b_.dot(x) + c_;
+  return std::sqrt(std::max(J, 0.0) / static_cast<double>(count_));
+}
+
+}  // namespace otsimu::characterisation

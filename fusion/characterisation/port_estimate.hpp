@@ -1,0 +1,53 @@
+#pragma once
+// The trocar port as the point closest to every shaft line seen (issue 17): while the OTS sees the
+// marker, each pose gives the shaft's line {p_i + lambda d_i} in O (a point on the shaft and its
+// unit direction); the port x minimises
+//   J(x) = sum_i |(I - d_i d_i^T)(x - p_i)|^2,
+// whose normal equations A x = b, A = sum_i (I - d_i d_i^T), b = sum_i (I - d_i d_i^T) p_i, are
+// accumulated recursively (about the first line's point, for precision) (one 3x3 and one 3-vector per line: no heap, no history). With isotropic
+// perpendicular noise sigma_perp on each line (the OTS's position and orientation error at the port,
+// sigma_perp^2 ~ sigma_p^2 + (sigma_theta * lever)^2) the covariance is sigma_perp^2 A^-1. The lines
+// must not all be parallel: A's smallest eigenvalue over its largest (condition()) tells how far they
+// spread; a set of parallel lines leaves the port free along them (ok() false).
+//
+// The same least squares as `otsimu pivot` (fusion/characterisation/pivot.hpp), which also solves
+// for the tip offset; here the shaft line in the marker frame is known, so only the port is fitted.
+#include <cstdint>
+
+#include "fusion/types.hpp"
+
+namespace otsimu::characterisation {
+
+class PortEstimate {
+ public:
+  // sigma_perp: per-line perpendicular noise, 1 sigma per axis [m]; min_condition: the smallest
+  // eigenvalue of A over its largest below which the estimate is not ok() (lines too close to
+  // parallel; sin^2 of the spread angle, roughly).
+  PortEstimate(double sigma_perp_m = 0.3e-3, double min_condition = 1e-3);
+
+  // One shaft line: a point on it and its direction (normalised here; a zero direction is ignored).
+  void add_line(const Vec3& p_O, const Vec3& d_O);
+  void reset();
+
+  std::int64_t count() const { return count_; }
+  // lambda_min(A) / lambda_max(A) (0 before three non-parallel lines).
+  double condition() const;
+  bool ok() const { return count_ >= 2 && condition() >= min_condition_; }
+  // The least-squares port [m]; the pseudo-inverse's solution while !ok() (zero before any line).
+  Vec3 port() const;
+  // sigma_perp^2 A^-1 [m^2] (pseudo-inverse while !ok(): understated along the free direction).
+  Mat3 covariance() const;
+  // RMS perpendicular distance of the lines from port() [m], from the accumulated sums.
+  double rms_residual_m() const;
+  const Mat3& normal_matrix() const { return A_; }
+
+ private:
+  double sigma_perp_, min_condition_;
+  Mat3 A_ = Mat3::Zero();
+  Vec3 b_ = Vec3::Zero();
+  Vec3 origin_ = Vec3::Zero();  // the first line's point: A, b and c are about it
+  double c_ = 0.0;  // sum_i q_i^T (I - d_i d_i^T) q_i (q_i = p_i - origin), for the residual
+  std::int64_t count_ = 0;
+};
+
+}  // namespace otsimu::characterisation
