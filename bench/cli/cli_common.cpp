@@ -28,6 +28,7 @@ std::unique_ptr<Cli> make_cli() {
   add_twin(*cmds);
   add_allan(*cmds);
   add_pivot(*cmds);
+  add_trocar(*cmds);
   return cmds;
 }
 

@@ -62,6 +62,7 @@ int run_replay(const Args& args);
 int run_allan(const Args& args);
 int run_pivot(const Args& args);
 int run_twin(const Args& args);
+int run_trocar(const Args& args);
 
 void add_simulate(Cli& cmds);
 void add_calibrate(Cli& cmds);
@@ -72,5 +73,6 @@ void add_replay(Cli& cmds);
 void add_allan(Cli& cmds);
 void add_pivot(Cli& cmds);
 void add_twin(Cli& cmds);
+void add_trocar(Cli& cmds);
 
 }  // namespace otsimu::cli

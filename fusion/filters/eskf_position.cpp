@@ -13,7 +13,25 @@
 namespace otsimu {
 namespace {
 
-constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12, kC = 15;
+constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12, kC = 15, kEa = 18, kEg = 27;
+
+// d(-E y)/d vec(E) (row-major vec): row i holds -y in columns 3i..3i+2.
+Eigen::Matrix<double, 3, 9> intrinsics_jacobian(const Vec3& y) {
+  Eigen::Matrix<double, 3, 9> J = Eigen::Matrix<double, 3, 9>::Zero();
+  for (int i = 0; i < 3; ++i) J.block<1, 3>(i, 3 * i) = -y.transpose();
+  return J;
+}
+
+void add_vec(Mat3& E, const Eigen::Matrix<double, 9, 1>& d) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) E(i, j) += d[3 * i + j];
+}
+
+void intrinsics_prior(Eigen::Ref<Eigen::Matrix<double, 9, 9>> P, double scale, double mis) {
+  P.setZero();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) P(3 * i + j, 3 * i + j) = i == j ? scale * scale : mis * mis;
+}
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("EskfPositionOptions: " + what);
@@ -30,6 +48,8 @@ EskfPositionFilter::Setup EskfPositionFilter::make_setup(const FilterConfig& con
   require(o.shaft_dir_M.allFinite() && o.shaft_dir_M.norm() > 1e-9, "shaft_dir_M must be a non-zero vector");
   require(o.gravity_dir_O.allFinite() && o.gravity_dir_O.norm() > 1e-9, "gravity_dir_O must be a non-zero vector");
   require(o.initial_accel_bias_sigma_m_s2 > 0 && o.initial_velocity_sigma_m_s > 0, "initial sigmas must be > 0");
+  require(o.accel_scale_sigma >= 0 && o.accel_misalignment_sigma_rad >= 0 && o.gyro_scale_sigma >= 0 &&
+              o.gyro_misalignment_sigma_rad >= 0, "intrinsics sigmas must be >= 0");
   require(o.gate_probability > 0 && o.gate_probability <= 1, "gate_probability must be in (0, 1]");
   require(c.interval_s >= 0 && std::isfinite(c.interval_s), "constraint.interval_s must be >= 0");
   require(c.model_sigma_m > 0 && std::isfinite(c.model_sigma_m), "constraint.model_sigma_m must be > 0");
@@ -86,6 +106,8 @@ void EskfPositionFilter::initialise(const OtsSample& ots) {
   const double sv = setup_.opt.initial_velocity_sigma_m_s, sa = setup_.opt.initial_accel_bias_sigma_m_s2;
   x.P.block<3, 3>(kV, kV) = Mat3::Identity() * sv * sv;
   x.P.block<3, 3>(kBa, kBa) = Mat3::Identity() * sa * sa;
+  intrinsics_prior(x.P.block<9, 9>(kEa, kEa), setup_.opt.accel_scale_sigma, setup_.opt.accel_misalignment_sigma_rad);
+  intrinsics_prior(x.P.block<9, 9>(kEg, kEg), setup_.opt.gyro_scale_sigma, setup_.opt.gyro_misalignment_sigma_rad);
   x.initialised = true;
   if (!run_.have_imu2) run_.t_ns = ots.t_ns;
 }
@@ -94,10 +116,11 @@ void EskfPositionFilter::initialise(const OtsSample& ots) {
 // specific force turned by the mid-interval attitude, constant acceleration over dt.
 void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double dt) {
   State& x = run_.x;
-  const Vec3 w = gyro - x.bg;
+  const Vec3 w = rate(gyro);
   const models::RotationStep step = models::rotate_by_body_rate(x.q_OM, setup_.R_MI2, w, dt);
   const Mat3 R_mid = x.q_OM.toRotationMatrix() * setup_.R_MI2 * so3::exp(0.5 * dt * w);
-  const Vec3 f = setup_.calib.accel_correction_I2 * (accel - setup_.calib.accel_bias_I2) - x.ba;
+  const Vec3 y = setup_.calib.accel_correction_I2 * (accel - setup_.calib.accel_bias_I2);
+  const Vec3 f = (Mat3::Identity() - x.Ea) * y - x.ba;
   const Vec3 Rf = R_mid * f;
   const Vec3 a = Rf + gravity_O();
   x.p += x.v * dt + 0.5 * dt * dt * a;
@@ -116,6 +139,10 @@ void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double d
   F.block<3, 3>(kV, kTheta) = -dt * hRf;
   F.block<3, 3>(kV, kBa) = -dt * R_mid;
   F.block<3, 3>(kC, kC) = Mat3::Identity() * phi;
+  const Eigen::Matrix<double, 3, 9> RJa = R_mid * intrinsics_jacobian(y);
+  F.block<3, 9>(kP, kEa) = 0.5 * dt * dt * RJa;
+  F.block<3, 9>(kV, kEa) = dt * RJa;
+  F.block<3, 9>(kTheta, kEg) = step.A * intrinsics_jacobian(gyro - x.bg);
   const MatN FP = F.lazyProduct(x.P);
   x.P = FP.lazyProduct(F.transpose());
   const double qa = setup_.accel_psd;
@@ -162,6 +189,8 @@ bool EskfPositionFilter::kalman_update(const Eigen::Matrix<double, M, 1>& r, con
   x.v += dx.template segment<3>(kV);
   x.ba += dx.template segment<3>(kBa);
   if (run_.port_set) x.c += dx.template segment<3>(kC);
+  add_vec(x.Ea, dx.template segment<9>(kEa));
+  add_vec(x.Eg, dx.template segment<9>(kEg));
   const Vec3 h = 0.5 * dth;
   for (int j = 0; j < kDim; ++j) {
     const Vec3 y = x.P.block<3, 1>(kTheta, j);
@@ -270,7 +299,7 @@ void EskfPositionFilter::update(const OtsSample& ots) {
 void EskfPositionFilter::apply_ots(const OtsSample& ots) {
   State& x = run_.x;
   const double tau = ns_to_s(ots.t_ns - run_.t_ns);
-  const Vec3 w = run_.last_gyro - x.bg;
+  const Vec3 w = rate(run_.last_gyro);
   const models::RotationStep pred = models::rotate_by_body_rate(x.q_OM, setup_.R_MI2, w, tau);
   const Vec3 lever = pred.q_OM * setup_.opt.p_MI2_M;
   Eigen::Matrix<double, 6, 1> r;
@@ -279,6 +308,7 @@ void EskfPositionFilter::apply_ots(const OtsSample& ots) {
   Eigen::Matrix<double, 6, kDim> H = Eigen::Matrix<double, 6, kDim>::Zero();
   H.block<3, 3>(0, kTheta).setIdentity();
   H.block<3, 3>(0, kBg) = -pred.A;
+  H.block<3, 9>(0, kEg) = pred.A * intrinsics_jacobian(run_.last_gyro - x.bg);
   H.block<3, 3>(3, kTheta) = so3::hat(lever);
   H.block<3, 3>(3, kP).setIdentity();
   H.block<3, 3>(3, kV) = Mat3::Identity() * tau;

@@ -4,15 +4,20 @@
 // constraint (the shaft line passes through the port) as a 2-d pseudo-measurement.
 //
 //   nominal state  q_OM, b_g (I2 gyro bias), p = p_OI2_O, v (IMU2's velocity in O), b_a (I2
-//                  accelerometer bias left after Eq. 1's), c (the port in O)
-//   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc): 18; R_OM_true = Exp(dtheta_O) R_OM
+//                  accelerometer bias left after Eq. 1's), c (the port in O), E_a and E_g (IMU2's
+//                  accelerometer and gyro scale and misalignment errors, 3x3 each: a MEMS part's
+//                  1 % and 6 mrad turn gravity into centimetres within seconds)
+//   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc, vec(dE_a), vec(dE_g)): 36 (vec row-major);
+//                  R_OM_true = Exp(dtheta_O) R_OM
 //   gravity        g_O = g0 * (-R_OI1 a1 / |a1|), a1 the running mean of IMU1's corrected
 //                  accelerometer (Eq. 1: a = M (s - b); Eq. 2: R_OI1), the OTS still;
 //                  options.gravity_dir_O until IMU1 has spoken
-//   prediction     R_OM' = R_OM Exp(R_MI2 w dt), w = gyro - b_g; a_O = R_OI2(mid) f + g_O,
-//                  f = M2 (accel - b2) - b_a; p' = p + v dt + a_O dt^2 / 2, v' = v + a_O dt;
-//                  error: dtheta' = dtheta - A db_g, dv' = dv - [R f]x dtheta dt - R db_a dt,
-//                  dp' = dp + dv dt; port: Gauss-Markov c' - c_mean = phi (c - c_mean)
+//   prediction     R_OM' = R_OM Exp(R_MI2 w dt), w = (I - E_g)(gyro - b_g); a_O = R_OI2(mid) f + g_O,
+//                  f = (I - E_a) M2 (accel - b2) - b_a; p' = p + v dt + a_O dt^2 / 2, v' = v + a_O dt;
+//                  error: dtheta' = dtheta + A dw, dw = -db_g + J_g dE_g,
+//                  dv' = dv + (-[R f]x dtheta + R df) dt, df = -db_a + J_a dE_a, dp' = dp + dv dt;
+//                  (J(i, 3i + j) = -y_j for y the corrected reading); port: Gauss-Markov
+//                  c' - c_mean = phi (c - c_mean)
 //   OTS update     orientation and marker position together (6-d, chi-square gate): the frame at
 //                  t_m is applied to the state at the filter's time t through the first-order
 //                  prediction R(t_m) = R Exp(R_MI2 w tau), p_M(t_m) = p + v tau - R p_MI2_M
@@ -59,6 +64,9 @@ struct EskfPositionOptions {
   Vec3 gravity_dir_O = Vec3(0, 1, 0);          // until IMU1 gives it
   double initial_accel_bias_sigma_m_s2 = 0.8;  // per axis
   double initial_velocity_sigma_m_s = 0.1;
+  // IMU2's scale (diagonal of E) and misalignment (off-diagonal) errors, 1 sigma; 0: not estimated.
+  double accel_scale_sigma = 0.0, accel_misalignment_sigma_rad = 0.0;
+  double gyro_scale_sigma = 0.0, gyro_misalignment_sigma_rad = 0.0;
   double gate_probability = 0.9999;            // OTS (6 dof) and constraint (2 dof) gates; 1: none
   PortConstraintOptions constraint;
 };
@@ -76,7 +84,7 @@ struct PositionEstimate {
 
 class EskfPositionFilter final : public Filter {
  public:
-  static constexpr int kDim = 18;
+  static constexpr int kDim = 36;
   using VecN = Eigen::Matrix<double, kDim, 1>;
   using MatN = Eigen::Matrix<double, kDim, kDim>;
 
@@ -108,6 +116,7 @@ class EskfPositionFilter final : public Filter {
     Quat q_OM = Quat::Identity();
     Vec3 bg = Vec3::Zero(), p = Vec3::Zero(), v = Vec3::Zero(), ba = Vec3::Zero(), c = Vec3::Zero();
     Vec3 c_mean = Vec3::Zero();
+    Mat3 Ea = Mat3::Zero(), Eg = Mat3::Zero();
     MatN P = MatN::Zero();
     bool initialised = false;
   };
@@ -119,6 +128,7 @@ class EskfPositionFilter final : public Filter {
   void apply_constraint();
   void initialise(const OtsSample& ots);
   Vec3 gravity_O() const;
+  Vec3 rate(const Vec3& gyro) const { return (Mat3::Identity() - run_.x.Eg) * (gyro - run_.x.bg); }
 
   struct Setup : detail::FilterSetup {
     EskfPositionOptions opt;

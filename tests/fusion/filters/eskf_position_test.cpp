@@ -34,7 +34,7 @@ EskfPositionFilter::Constraint perturbed(const EskfPositionFilter& f, const Quat
   Vec3 dth = Vec3::Zero(), dp = Vec3::Zero(), dc = Vec3::Zero();
   if (i < 3) dth[i] = eps;
   else if (i >= 6 && i < 9) dp[i - 6] = eps;
-  else if (i >= 15) dc[i - 15] = eps;
+  else if (i >= 15 && i < 18) dc[i - 15] = eps;
   return f.constraint_model(so3::exp_quat(dth) * q, p + dp, c + dc);
 }
 

@@ -1,0 +1,86 @@
+// otsimu trocar: the instrument's tip through occlusion with a trocar port constraint (issue 17).
+#include <algorithm>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "bench/cli/cli_common.hpp"
+#include "bench/io/json.hpp"
+#include "bench/io/output_dir.hpp"
+#include "bench/io/recording_io.hpp"
+#include "bench/report/trocar_report.hpp"
+#include "bench/studies/trocar.hpp"
+
+namespace otsimu::cli {
+
+void add_trocar(Cli& cmds) {
+  CLI::App& c = cmds.add("trocar", "Tip position through occlusion with a trocar port constraint (MIS scene)", run_trocar);
+  c.description(
+      "Monte Carlo over runs of an analytic hand-held MIS motion about a port: the marker seen for visible_s,\n"
+      "then hidden for occluded_s while the surgeon keeps pivoting and inserting. Three estimates of the tip:\n"
+      "the position eskf with the port constraint (port from the least squares of the visible shaft lines),\n"
+      "the same without it (IMU double integration), and the orientation-only eskf with the depth frozen.\n"
+      "Writes summary.json, runs.csv and tip_error.png (--figures) into --out; a table on stdout.\n"
+      "With --pivot-recording: a real pivot recording with injected occlusion windows, the tip held at the\n"
+      "pivot (the constraint alone, no IMU) against the hidden frames; pivot_replay.json.");
+  positionals(c, "SCENARIO", "trocar scenario YAML (scenarios/mis/*.yaml)", 0, 1);
+  c.add_option("--runs", "Monte Carlo runs (default: the scenario's `runs`)")->type_name("N")->check(integer(1, 1000000));
+  c.add_option("--threads", "worker threads (results are identical for any count)")->type_name("K")->check(integer(1, 256))
+      ->default_str(std::to_string(std::max(1u, std::thread::hardware_concurrency())));
+  c.add_option("--pivot-recording", "pose lines of a pivot recording (instead of SCENARIO)")->type_name("FILE");
+  c.add_option("--visible-s", "pivot replay: visible time before and between windows")->type_name("S")->check(number(0.1))->default_str("4");
+  c.add_option("--hidden-s", "pivot replay: length of each occlusion window")->type_name("S")->check(number(0.05))->default_str("2");
+  c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
+  flag(c, "--quiet", "no progress on stderr");
+  add_figures_option(c);
+  c.footer("examples:\n  otsimu trocar scenarios/mis/trocar.yaml --out out/trocar\n"
+           "  otsimu trocar --pivot-recording ../shared/data/pivot-poses/pivot_poses.txt --hidden-s 2 --out out/trocar-pivot");
+}
+
+namespace {
+
+int run_pivot_replay(const Args& args) {
+  const std::string file = args.get("pivot-recording");
+  const recording::OtsRecording rec = recording::read_pose_lines(file);
+  const bench::PivotReplay r =
+      bench::replay_pivot_constraint(rec.samples, args.get_double("visible-s"), args.get_double("hidden-s"), file);
+  if (r.hidden_poses == 0) throw UsageError("otsimu trocar: " + file + ": no pose falls in an occlusion window");
+  if (interrupted()) throw Interrupted{};
+  OutputDir out(args.get("out"));
+  write_text_file(out.file("pivot_replay.json"), json_pretty(bench::pivot_replay_json(r)) + "\n");
+  out.commit();
+  std::cout << bench::pivot_replay_text(r);
+  return kExitOk;
+}
+
+}  // namespace
+
+int run_trocar(const Args& args) {
+  if (args.has("pivot-recording")) {
+    if (args.has("SCENARIO")) throw UsageError("otsimu trocar: give SCENARIO or --pivot-recording, not both");
+    return run_pivot_replay(args);
+  }
+  if (!args.has("SCENARIO")) throw UsageError("otsimu trocar: needs SCENARIO (or --pivot-recording FILE)");
+  const std::string file = args.get("SCENARIO");
+  Json effective = Json::object();
+  const bench::TrocarScenario s = bench::load_trocar_scenario(file, &effective);
+  const int runs = args.has("runs") ? static_cast<int>(args.get_int("runs")) : s.runs;
+  const int threads = static_cast<int>(args.get_int("threads"));
+  Progress progress("trocar " + file, runs, args.flag("quiet"));
+  const bench::TrocarStudy study =
+      bench::run_trocar(s, runs, threads, [&](int done, int) { progress.update(done); }, [] { return interrupted(); });
+  if (interrupted()) throw Interrupted{};
+  progress.finish();
+  const Json summary = bench::trocar_summary(study, file, effective);
+  const plot::FigureFormat figures = figures_format(args);
+  OutputDir out(args.get("out"));
+  write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
+  write_text_file(out.file("runs.csv"), bench::trocar_runs_csv(study));
+  bench::trocar_plot(study, out.file("tip_error" + plot::figure_extension(figures)), figures);
+  if (interrupted()) throw Interrupted{};
+  out.commit();
+  std::cout << bench::trocar_table(summary);
+  return kExitOk;
+}
+
+}  // namespace otsimu::cli

@@ -1,0 +1,96 @@
+// The trocar study (bench/studies/trocar.hpp): the constrained filter consistent (tip NEES in its
+// band) on simulated MIS runs and far better than double integration, its scenario read strictly,
+// and the pivot recording replayed with occlusion windows.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "bench/io/recording_io.hpp"
+#include "bench/report/trocar_report.hpp"
+#include "bench/scenario/yaml_strict.hpp"
+#include "bench/studies/trocar.hpp"
+#include "fusion/filters/chi2.hpp"
+
+using namespace otsimu;
+using namespace otsimu::bench;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kScenarios = fs::path(OTSIMU_SOURCE_DIR) / "scenarios" / "mis";
+const std::string kPivotFile = std::string(OTSIMU_SHARED_DATA_DIR) + "/pivot-poses/pivot_poses.txt";
+
+double end_rms(const TrocarStudy& st, int m) {
+  double s = 0.0;
+  for (const TrocarRun& r : st.runs) s += r.methods[m].err_m.back() * r.methods[m].err_m.back();
+  return std::sqrt(s / static_cast<double>(st.runs.size()));
+}
+}  // namespace
+
+TEST_CASE("trocar constrained filter is consistent and beats double integration", "[trocar]") {
+  TrocarScenario s = load_trocar_scenario(kScenarios / "trocar_tactical.yaml");
+  const int runs = 8;
+  const TrocarStudy st = run_trocar(s, runs, 2);
+  REQUIRE(st.runs.size() == static_cast<std::size_t>(runs));
+  REQUIRE(st.t_s.size() == 500);  // 5 s of IMU2 samples at 100 Hz
+  double nees = 0.0, sigma2 = 0.0;
+  for (const TrocarRun& r : st.runs) {
+    nees += r.methods[0].nees.back() / runs;
+    sigma2 += r.methods[0].sigma_m.back() * r.methods[0].sigma_m.back() / runs;
+    CHECK(r.port_err_m < 0.5e-3);
+  }
+  // The mean of 8 chi2(3) draws lies in [chi2(0.005, 24), chi2(0.995, 24)] / 8 = [1.24, 5.70] 99 % of the time.
+  CHECK(nees > chi2_quantile(0.005, 3 * runs) / runs);
+  CHECK(nees < chi2_quantile(0.995, 3 * runs) / runs);
+  const double con = end_rms(st, 0), di = end_rms(st, 1), frozen = end_rms(st, 2);
+  CHECK(std::sqrt(sigma2) / con > 0.5);
+  CHECK(std::sqrt(sigma2) / con < 2.0);
+  CHECK(con < di / 5.0);
+  CHECK(con < frozen / 5.0);
+  const Json summary = trocar_summary(st, "trocar_tactical.yaml", Json::object());
+  CHECK(summary["methods"]["constrained"]["tip_end_rms_mm"].get<double>() == Approx(con * 1e3));
+  CHECK(trocar_table(summary).find("constrained") != std::string::npos);
+}
+
+TEST_CASE("trocar scenario is read strictly", "[trocar]") {
+  const fs::path dir = fs::temp_directory_path() / "otsimu_trocar_test";
+  fs::create_directories(dir);
+  const fs::path file = dir / "bad.yaml";
+  {
+    std::ofstream f(file);
+    f << "runs: 3\nscene:\n  pivot_amplitude_deg: 10\n  insertion_mx_mm: 100\n";
+  }
+  try {
+    (void)load_trocar_scenario(file);
+    FAIL("an unknown key was accepted");
+  } catch (const ConfigError& e) {
+    CHECK(e.line() == 4);
+    CHECK(std::string(e.what()).find("insertion_mx_mm") != std::string::npos);
+  }
+  {
+    std::ofstream f(file);
+    f << "scene:\n  insertion_min_mm: 120\n  insertion_max_mm: 100\n";
+  }
+  CHECK_THROWS_AS(load_trocar_scenario(file), ConfigError);
+  Json effective;
+  const TrocarScenario s = load_trocar_scenario(kScenarios / "trocar_breathing.yaml", &effective);
+  CHECK(s.scene.breathing_amplitude_mm == 3.0);
+  CHECK(s.target_end_rms_mm == 1.5);
+  CHECK(effective["imu"]["accelerometer_noise_density"].get<double>() == Approx(2.94e-3).epsilon(1e-3));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("trocar pivot replay holds the tip near the recording's own residual", "[trocar]") {
+  const recording::OtsRecording rec = recording::read_pose_lines(kPivotFile);
+  const PivotReplay r = replay_pivot_constraint(rec.samples, 4.0, 2.0, kPivotFile);
+  CHECK(r.poses == 1151);
+  CHECK(r.windows >= 8);
+  CHECK(r.hidden_poses > 300);
+  CHECK(r.full_rms_residual_m * 1e3 == Approx(1.838).margin(0.001));
+  // Out of sample the tip held at the pivot errs more than the in-sample residual, not by much.
+  CHECK(r.hidden_rms_component_m > r.visible_rms_residual_m);
+  CHECK(r.hidden_rms_component_m * 1e3 < 3.0);
+  CHECK(r.hidden_rms_3d_m == Approx(std::sqrt(3.0) * r.hidden_rms_component_m));
+}
