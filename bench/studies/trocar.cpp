@@ -81,6 +81,7 @@ EskfPositionOptions trocar_filter_options(const TrocarScenario& s, const sensors
   c.model_sigma_m = s.filter.model_sigma_mm * 1e-3;
   const double amp = s.scene.breathing_amplitude_mm * 1e-3;
   c.port_motion_sigma_m = s.filter.port_motion_sigma_mm >= 0 ? s.filter.port_motion_sigma_mm * 1e-3 : amp / std::sqrt(2.0);
+  if (s.filter.port_motion_along_breathing) c.port_motion_dir_O = s.scene.breathing_dir.normalized();
   c.port_motion_tau_s = s.filter.port_motion_tau_s > 0 ? s.filter.port_motion_tau_s : s.scene.breathing_period_s / (2.0 * kPi);
   return o;
 }

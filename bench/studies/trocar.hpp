@@ -64,6 +64,9 @@ struct TrocarFilterSpec {
   double port_motion_sigma_mm = -1.0;  // < 0: from the scene's breathing (amplitude / sqrt 2)
   double port_motion_tau_s = -1.0;     // < 0: breathing period / (2 pi)
   double initial_accel_bias_sigma_m_s2 = 0.8;
+  // The port's motion along the scene's breathing_dir only (the body's normal taken as known);
+  // false: isotropic.
+  bool port_motion_along_breathing = false;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -72,6 +75,7 @@ struct TrocarFilterSpec {
     a->Visit(OTSIMU_NVP(port_motion_sigma_mm).in(Range::at_least(-1)));
     a->Visit(OTSIMU_NVP(port_motion_tau_s).in(Range::at_least(-1)));
     a->Visit(OTSIMU_NVP(initial_accel_bias_sigma_m_s2).in(Range::positive()));
+    a->Visit(OTSIMU_NVP(port_motion_along_breathing));
   }
 };
 

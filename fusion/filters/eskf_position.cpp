@@ -65,6 +65,9 @@ EskfPositionFilter::Setup EskfPositionFilter::make_setup(const FilterConfig& con
   s.e1_M = s.u_M.cross(Vec3::Unit(k)).normalized();
   s.e2_M = s.u_M.cross(s.e1_M);
   s.t_M = calib.p_MT_M;
+  require(c.port_motion_dir_O.allFinite(), "constraint.port_motion_dir_O must be finite");
+  const double nd = c.port_motion_dir_O.norm();
+  s.port_motion_shape = nd > 1e-9 ? Mat3(c.port_motion_dir_O * c.port_motion_dir_O.transpose() / (nd * nd)) : Mat3::Identity();
   s.gate6 = chi2_quantile(o.gate_probability, 6);
   s.gate2 = chi2_quantile(o.gate_probability, 2);
   const double sp = config.noise.ots_position_sigma_m, st = config.noise.ots_orientation_sigma_rad * 0.25;
@@ -155,7 +158,7 @@ void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double d
   x.P.block<3, 3>(kBa, kBa).diagonal().array() += setup_.accel_bias_psd * dt;
   if (run_.port_set) {
     const double s2 = co.port_motion_sigma_m * co.port_motion_sigma_m;
-    x.P.block<3, 3>(kC, kC).diagonal().array() += s2 * (1.0 - phi * phi);
+    x.P.block<3, 3>(kC, kC) += s2 * (1.0 - phi * phi) * setup_.port_motion_shape;
   }
   detail::symmetrize(x.P);
   ++run_.diag.predictions;
@@ -243,7 +246,7 @@ void EskfPositionFilter::set_port(const Vec3& c_O, const Mat3& cov) {
   x.P.block<3, kDim>(kC, 0).setZero();
   x.P.block<kDim, 3>(0, kC).setZero();
   const double s = setup_.opt.constraint.port_motion_sigma_m;
-  x.P.block<3, 3>(kC, kC) = cov + Mat3::Identity() * s * s;
+  x.P.block<3, 3>(kC, kC) = cov + s * s * setup_.port_motion_shape;
   run_.port_set = true;
 }
 

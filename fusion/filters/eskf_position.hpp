@@ -52,6 +52,9 @@ struct PortConstraintOptions {
   // sigma [m] and correlation time [s]. 0: a fixed port.
   double port_motion_sigma_m = 0.0;
   double port_motion_tau_s = 1.0;
+  // The direction the port moves along (the body's normal), when known: the motion's variance
+  // then lies along it only. Zero: isotropic.
+  Vec3 port_motion_dir_O = Vec3::Zero();
   // The port least squares: per-line perpendicular noise [m] (< 0: from the OTS noise,
   // sqrt(sigma_p^2 + (sigma_theta * 0.25 m)^2)) and the smallest condition accepted.
   double line_sigma_m = -1.0;
@@ -134,6 +137,7 @@ class EskfPositionFilter final : public Filter {
     EskfPositionOptions opt;
     Mat3 R_OI1;
     Vec3 u_M, e1_M, e2_M, t_M;  // shaft axis, two unit vectors across it, the tip
+    Mat3 port_motion_shape;     // n n^T for a known direction, else I
     double gate6, gate2, line_sigma;
     double accel_bias_psd;
   };
