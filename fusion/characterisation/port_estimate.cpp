@@ -58,7 +58,12 @@ Mat3 PortEstimate::covariance() const {
   Mat3 inv = Mat3::Zero();
   for (int i = 0; i < 3; ++i)
     if (ev[i] > cut) inv += es.eigenvectors().col(i) * es.eigenvectors().col(i).transpose() / ev[i];
-  return sigma_perp_ * sigma_perp_ * inv;
+  double s2 = sigma_perp_ * sigma_perp_;
+  if (count_ >= 2) {
+    const double r = rms_residual_m();  // sqrt(J_min / N)
+    s2 = std::max(s2, r * r * static_cast<double>(count_) / static_cast<double>(2 * count_ - 3));
+  }
+  return s2 * inv;
 }
 
 double PortEstimate::rms_residual_m() const {

@@ -35,7 +35,10 @@ class PortEstimate {
   bool ok() const { return count_ >= 2 && condition() >= min_condition_; }
   // The least-squares port [m]; the pseudo-inverse's solution while !ok() (zero before any line).
   Vec3 port() const;
-  // sigma_perp^2 A^-1 [m^2] (pseudo-inverse while !ok(): understated along the free direction).
+  // s^2 A^-1 [m^2], s^2 the larger of sigma_perp^2 and the lines' own residual variance
+  // J_min / (2N - 3) (2 components per line, 3 unknowns): a port that moved while the lines were
+  // taken (breathing) or a shaft off its model widens it, as the pivot fit's residual does.
+  // Pseudo-inverse while !ok(): understated along the free direction.
   Mat3 covariance() const;
   // RMS perpendicular distance of the lines from port() [m], from the accumulated sums.
   double rms_residual_m() const;
