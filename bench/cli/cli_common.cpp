@@ -29,6 +29,7 @@ std::unique_ptr<Cli> make_cli() {
   add_allan(*cmds);
   add_pivot(*cmds);
   add_characterise(*cmds);
+  add_trocar(*cmds);
   return cmds;
 }
 

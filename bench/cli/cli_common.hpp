@@ -63,6 +63,7 @@ int run_allan(const Args& args);
 int run_pivot(const Args& args);
 int run_twin(const Args& args);
 int run_characterise(const Args& args);
+int run_trocar(const Args& args);
 
 void add_simulate(Cli& cmds);
 void add_calibrate(Cli& cmds);
@@ -74,5 +75,6 @@ void add_allan(Cli& cmds);
 void add_pivot(Cli& cmds);
 void add_twin(Cli& cmds);
 void add_characterise(Cli& cmds);
+void add_trocar(Cli& cmds);
 
 }  // namespace otsimu::cli
