@@ -198,14 +198,17 @@ void add_replay_options(CLI::App& c, bool sensors_option) {
   c.add_option("--seed", "seed of the injected drop-outs")->type_name("N")->check(integer(0))->default_str("1");
 }
 
-ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::Scenario* sensors) {
+ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::Scenario* sensors,
+                         const bench::RecordingFiles* default_files) {
   // Everything that can be wrong with the inputs is found before --out is touched.
   if (args.has("occlude") == args.has("windows"))
     throw UsageError(cmd + ": give the occlusion as --occlude START:END (repeatable) or as --windows N:L:V, one of them");
   std::vector<std::pair<double, double>> windows;
   for (const std::string& w : args.get_all("occlude")) windows.push_back(*parse_window(w));
   ReplayJob job;
-  job.files = recording_files(args, cmd, /*with_truth=*/true);
+  const bool files_given = args.has("hdf5") || args.has("imu") || args.has("ots");
+  job.files = default_files && !files_given ? *default_files : recording_files(args, cmd, /*with_truth=*/true);
+  if (default_files && !files_given) job.files.read.max_bad_fraction = args.get_double("max-bad-fraction");
   const bench::RecordingFiles& files = job.files;
 
   bench::ReplayCalibration& cal = job.calibration;

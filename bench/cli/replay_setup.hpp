@@ -27,9 +27,11 @@ struct ReplayJob {
 
 // Reads the recording and settles every setting, warning on stderr as `cmd` ("otsimu replay")
 // where a default stands in for what was not given. `sensors`, when not null, is the sensors'
-// and filters' scenario instead of --sensors. Throws UsageError (and the readers' errors) before
+// and filters' scenario instead of --sensors; `default_files`, when not null, the recording read
+// when no --hdf5, --imu or --ots is given. Throws UsageError (and the readers' errors) before
 // anything is written.
-ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::Scenario* sensors = nullptr);
+ReplayJob prepare_replay(const Args& args, const std::string& cmd, const bench::Scenario* sensors = nullptr,
+                         const bench::RecordingFiles* default_files = nullptr);
 
 // bench::replay with its argument errors as UsageError.
 bench::ReplayResult run_replay_job(const ReplayJob& job, const std::string& cmd);
