@@ -211,6 +211,11 @@ if(TARGET otsimu)
   add_test(NAME cli.characterise_broad COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/characterise_broad.sh $<TARGET_FILE:otsimu>
     ${broad} ${data} ${CMAKE_CURRENT_BINARY_DIR}/cli_characterise_broad)
   set_tests_properties(cli.characterise_broad PROPERTIES LABELS unit)
+  # The twin of a real rig (issue 13): each BROAD trial's real replay inside its fitted twin's band,
+  # and missed by the twin with the paper's sensor models (about 6 CPU-minutes: label slow).
+  add_test(NAME cli.twin_broad COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/twin_broad.sh $<TARGET_FILE:otsimu>
+    ${PROJECT_SOURCE_DIR}/scenarios/real ${CMAKE_CURRENT_BINARY_DIR}/cli_twin_broad)
+  set_tests_properties(cli.twin_broad PROPERTIES LABELS slow TIMEOUT 1200)
   add_test(NAME cli.broad_targets COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/broad_targets.sh $<TARGET_FILE:otsimu> ${broad}
     ${CMAKE_CURRENT_BINARY_DIR}/cli_broad_targets)
   set_tests_properties(cli.broad_targets PROPERTIES LABELS slow)

@@ -20,6 +20,10 @@ motion:
 imu1: {rate_hz: 285.714}
 imu2:
   rate_hz: 285.714
+  # The rig's ranges, not the EBIMU-class 500 deg/s and 4 g: the real gyro reads up to 1194 deg/s
+  # per axis on trial 09 (3 g on the accelerometer) without clipping.
+  gyro: {range_deg_s: 2000}
+  accel: {range_m_s2: 156.9}
   # The gyro's white noise while the instrument moves: 0.1790 deg/s/sqrt(Hz), what the motion
   # calibration finds in the residuals' growth with the interval (characterise.json,
   # motion_calibration.ots_noise.gyro_noise_density_deg_s_sqrt_hz), many times the density at rest
