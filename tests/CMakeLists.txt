@@ -211,7 +211,11 @@ if(TARGET otsimu)
   add_test(NAME cli.characterise_broad COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/characterise_broad.sh $<TARGET_FILE:otsimu>
     ${broad} ${data} ${CMAKE_CURRENT_BINARY_DIR}/cli_characterise_broad)
   set_tests_properties(cli.characterise_broad PROPERTIES LABELS unit)
-  # The twin of a real rig (issue 13): each BROAD trial's real replay inside its fitted twin's band,
+  # otsimu twin end to end on a simulated recording, and its bad input.
+  add_test(NAME cli.twin_self COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/twin_self.sh $<TARGET_FILE:otsimu>
+    ${CMAKE_CURRENT_BINARY_DIR}/cli_twin_self)
+  set_tests_properties(cli.twin_self PROPERTIES LABELS unit)
+  # The twin of a real rig (issue 13): each BROAD trial's real gyro-only figure inside its fitted twin's band,
   # and missed by the twin with the paper's sensor models (about 6 CPU-minutes: label slow).
   add_test(NAME cli.twin_broad COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/twin_broad.sh $<TARGET_FILE:otsimu>
     ${PROJECT_SOURCE_DIR}/scenarios/real ${CMAKE_CURRENT_BINARY_DIR}/cli_twin_broad)
