@@ -23,7 +23,9 @@ add_library(otsimu_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/sim/sensors/imu_model.cpp
   ${PROJECT_SOURCE_DIR}/sim/sensors/occlusion.cpp
   ${PROJECT_SOURCE_DIR}/sim/sensors/ots_model.cpp
-  ${PROJECT_SOURCE_DIR}/sim/sensors/stream.cpp)
+  ${PROJECT_SOURCE_DIR}/sim/sensors/stream.cpp
+  ${PROJECT_SOURCE_DIR}/sim/recorded_motion.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/recorded_source_unavailable.cpp)
 target_include_directories(otsimu_fuzz_loaders PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(otsimu_fuzz_loaders PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json PRIVATE hdf5::hdf5)
 otsimu_target_defaults(otsimu_fuzz_loaders)

@@ -91,4 +91,10 @@ class RecordedMotion {
   double rms_q_rad_ = 0.0, rms_p_m_ = 0.0;
 };
 
+// The truth step for IMUs of these sampling periods: the largest divisor of their greatest common
+// divisor that is at most max_dt_ns (ImuModel integrates whole truth steps per reading). E.g.
+// BROAD's 285.714 Hz (3 500 004 ns) gives 875 001 ns. Throws std::invalid_argument for an empty
+// list or a period <= 0.
+TimeNs recorded_truth_step_ns(const std::vector<TimeNs>& periods_ns, TimeNs max_dt_ns = 1'000'000);
+
 }  // namespace otsimu::sim

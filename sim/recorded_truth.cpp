@@ -17,21 +17,6 @@ std::string default_handheld_model_path() {
   return (std::filesystem::path(default_testbed_model_path()).parent_path() / "handheld.xml").string();
 }
 
-TimeNs recorded_truth_step_ns(const std::vector<TimeNs>& periods, TimeNs max_dt) {
-  if (periods.empty()) throw std::invalid_argument("recorded_truth_step_ns: no sampling period given");
-  if (max_dt <= 0) throw std::invalid_argument("recorded_truth_step_ns: max_dt_ns must be > 0");
-  TimeNs g = 0;
-  for (const TimeNs p : periods) {
-    if (p <= 0) throw std::invalid_argument("recorded_truth_step_ns: a sampling period is " + std::to_string(p) + " ns");
-    g = std::gcd(g, p);
-  }
-  if (g <= max_dt) return g;
-  // The largest divisor <= max_dt: g / (the smallest divisor >= g / max_dt).
-  for (TimeNs q = (g + max_dt - 1) / max_dt; q <= g; ++q)
-    if (g % q == 0) return g / q;
-  return 1;
-}
-
 void RecordedTruthOptions::validate() const {
   const auto fail = [](const std::string& m) { throw std::invalid_argument("RecordedTruthOptions: " + m); };
   if (duration_ns < 0) fail("duration_ns must be >= 0; got " + std::to_string(duration_ns));

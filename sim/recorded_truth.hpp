@@ -34,11 +34,7 @@ namespace otsimu::sim {
 // models/handheld.xml, found where default_testbed_model_path() finds testbed.xml.
 std::string default_handheld_model_path();
 
-// The truth step for IMUs of these sampling periods: the largest divisor of their greatest common
-// divisor that is at most max_dt_ns (ImuModel integrates whole truth steps per reading). E.g.
-// BROAD's 285.714 Hz (3 500 004 ns) gives 875 001 ns. Throws std::invalid_argument for an empty
-// list or a period <= 0.
-TimeNs recorded_truth_step_ns(const std::vector<TimeNs>& periods_ns, TimeNs max_dt_ns = 1'000'000);
+// recorded_truth_step_ns (the truth step for given IMU periods): sim/recorded_motion.hpp.
 
 struct RecordedTruthOptions {
   TimeNs duration_ns = 0;         // recorded span [0, duration]
