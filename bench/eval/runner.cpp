@@ -63,22 +63,6 @@ sim::StageTrajectory tracking_trajectory(const Scenario& s) {
   return sim::StageTrajectory(std::move(segs));
 }
 
-sensors::OtsParams ots_params(const OtsSpec& spec) {
-  sensors::OtsParams p;
-  p.rate_hz = spec.rate_hz;
-  p.mode = spec.model == OtsSpec::Model::kFiducial ? sensors::OtsNoiseMode::fiducial : sensors::OtsNoiseMode::pose;
-  if (spec.fle_lateral_mm >= 0) p.fle_lateral_sigma_m = spec.fle_lateral_mm * 1e-3;
-  if (spec.fle_axial_mm >= 0) p.fle_axial_sigma_m = spec.fle_axial_mm * 1e-3;
-  p.pose_orientation_sigma_deg = spec.orientation_noise_deg;
-  p.pose_position_sigma_mm = spec.position_noise_mm;
-  p.latency_s = spec.latency_ms * 1e-3;
-  p.arrival_jitter_s = spec.jitter_ms * 1e-3;
-  p.motion_noise_per_rad_s = spec.motion_noise_per_deg_s * kDegPerRad;  // growth per deg/s -> per rad/s
-  p.outlier_probability = spec.outlier_probability;
-  p.three_sphere_probability = spec.three_sphere_probability;
-  p.occlusion.volume.enabled = spec.enforce_volume;
-  return p;
-}
 
 // Readings are stamped at the end of their averaging interval: those in (a, b].
 std::pair<std::size_t, std::size_t> stamp_range(const std::vector<ImuSample>& imu, TimeNs a, TimeNs b) {
@@ -150,6 +134,23 @@ VariantSetup prepare_recorded_variant(const Scenario& s, const VariantSetup* pre
 }
 
 }  // namespace
+
+sensors::OtsParams ots_params(const OtsSpec& spec) {
+  sensors::OtsParams p;
+  p.rate_hz = spec.rate_hz;
+  p.mode = spec.model == OtsSpec::Model::kFiducial ? sensors::OtsNoiseMode::fiducial : sensors::OtsNoiseMode::pose;
+  if (spec.fle_lateral_mm >= 0) p.fle_lateral_sigma_m = spec.fle_lateral_mm * 1e-3;
+  if (spec.fle_axial_mm >= 0) p.fle_axial_sigma_m = spec.fle_axial_mm * 1e-3;
+  p.pose_orientation_sigma_deg = spec.orientation_noise_deg;
+  p.pose_position_sigma_mm = spec.position_noise_mm;
+  p.latency_s = spec.latency_ms * 1e-3;
+  p.arrival_jitter_s = spec.jitter_ms * 1e-3;
+  p.motion_noise_per_rad_s = spec.motion_noise_per_deg_s * kDegPerRad;  // growth per deg/s -> per rad/s
+  p.outlier_probability = spec.outlier_probability;
+  p.three_sphere_probability = spec.three_sphere_probability;
+  p.occlusion.volume.enabled = spec.enforce_volume;
+  return p;
+}
 
 const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
   const auto k = static_cast<std::size_t>(std::clamp<TimeNs>(t_ns / truth.dt_ns, 0,

@@ -74,6 +74,9 @@ struct VariantSetup {
   double physics_s = 0.0;              // wall time spent in MuJoCo
 };
 
+// The OTS model's parameters for a scenario's `ots:` keys (units converted; no occlusion windows).
+sensors::OtsParams ots_params(const OtsSpec& spec);
+
 // The truth sample at t_ns on the truth's own grid (the sample at floor(t / dt), clamped): what
 // every metric of a simulated run compares with.
 const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns);

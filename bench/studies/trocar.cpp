@@ -22,22 +22,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The OTS keys as the bench reads them (runner.cpp's ots_params): the same conversion.
+// The OTS keys as the bench reads them, and the scene's one occlusion window.
 sensors::OtsParams trocar_ots_params(const TrocarScenario& s) {
-  const OtsSpec& spec = s.ots;
-  sensors::OtsParams p;
-  p.rate_hz = spec.rate_hz;
-  p.mode = spec.model == OtsSpec::Model::kFiducial ? sensors::OtsNoiseMode::fiducial : sensors::OtsNoiseMode::pose;
-  if (spec.fle_lateral_mm >= 0) p.fle_lateral_sigma_m = spec.fle_lateral_mm * 1e-3;
-  if (spec.fle_axial_mm >= 0) p.fle_axial_sigma_m = spec.fle_axial_mm * 1e-3;
-  p.pose_orientation_sigma_deg = spec.orientation_noise_deg;
-  p.pose_position_sigma_mm = spec.position_noise_mm;
-  p.latency_s = spec.latency_ms * 1e-3;
-  p.arrival_jitter_s = spec.jitter_ms * 1e-3;
-  p.motion_noise_per_rad_s = spec.motion_noise_per_deg_s * kDegPerRad;
-  p.outlier_probability = spec.outlier_probability;
-  p.three_sphere_probability = spec.three_sphere_probability;
-  p.occlusion.volume.enabled = spec.enforce_volume;
+  sensors::OtsParams p = ots_params(s.ots);
   p.occlusion.windows.push_back({s.visible_s, s.visible_s + s.occluded_s});
   return p;
 }
