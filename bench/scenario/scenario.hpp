@@ -152,6 +152,8 @@ struct OtsSpec {
   double motion_noise_per_deg_s = 0.0;   // FLE growth with the marker's angular speed (motion blur)
   double outlier_probability = 0.0;      // per frame: a wrong sphere correspondence
   double three_sphere_probability = 0.0;  // per frame: the pose from three spheres
+  double correlated_noise_deg = 0.0;      // a Gauss-Markov orientation error, per axis (a real rig in motion)
+  double correlated_noise_tau_s = 1.0;    // its correlation time
   bool enforce_volume = true;
   OtsPlacement placement;                  // while tracking
   std::optional<OtsPlacement> calibration_placement;  // while calibrating (default: the same)
@@ -174,6 +176,8 @@ struct OtsSpec {
     a->Visit(OTSIMU_NVP(motion_noise_per_deg_s).in(Range::between(0, 10)));
     a->Visit(OTSIMU_NVP(outlier_probability).in(Range::between(0, 1)));
     a->Visit(OTSIMU_NVP(three_sphere_probability).in(Range::between(0, 1)));
+    a->Visit(OTSIMU_NVP(correlated_noise_deg).in(Range::between(0, 10)));
+    a->Visit(OTSIMU_NVP(correlated_noise_tau_s).in(Range::between(1e-3, 1e4)));
     a->Visit(OTSIMU_NVP(enforce_volume));
     a->Visit(OTSIMU_NVP(placement));
     a->Visit(OTSIMU_NVP(calibration_placement).seeded(&placement));  // given: starts from `placement`

@@ -50,6 +50,7 @@ void validate_triad(const TriadErrors& e, const std::string& p) {
           p + ".misalignment must have a zero diagonal (scale errors go in scale_factor); got diagonal " +
               vec_str(e.misalignment.diagonal()));
   require_nonneg_finite(e.misalignment_sigma_rad, p + ".misalignment_sigma_rad");
+  require(e.nonorthogonality.allFinite(), p + ".nonorthogonality must be finite; got " + vec_str(e.nonorthogonality));
   require_nonneg_finite(e.quantisation, p + ".quantisation");
   require(!std::isnan(e.range) && e.range > 0.0, p + ".range must be > 0 (infinity = none); got " + num(e.range));
   const BiasChange& c = e.bias_change;
@@ -91,6 +92,17 @@ Vec3 BiasChange::at(double t_s) const {
 // with tau = 300 s changes the bias by ~0.0007 deg/s over 20 s, below the paper's Table 4 rates.
 // Scale and misalignment: no gyro figure in the paper; the same class as the accelerometer
 // (1 % and 6 mrad, i.e. the datasheet's +-3 % / +-2 % tolerances at about 3 sigma).
+Mat3 TriadErrors::fixed_misalignment() const {
+  Mat3 m = misalignment;
+  m(0, 1) += nonorthogonality[0];
+  m(1, 0) += nonorthogonality[0];
+  m(0, 2) += nonorthogonality[1];
+  m(2, 0) += nonorthogonality[1];
+  m(1, 2) += nonorthogonality[2];
+  m(2, 1) += nonorthogonality[2];
+  return m;
+}
+
 TriadErrors ImuParams::default_gyro() {
   TriadErrors e;
   e.turn_on_bias_sigma = Vec3::Constant(0.5 * kRadPerDeg);
@@ -176,9 +188,9 @@ ImuModel::ImuModel(const ImuParams& params, ImuId id, Rng rng)
   turn_on_.accel_bias = params_.accel.turn_on_bias + draw_vec(params_.accel.turn_on_bias_sigma, draw);
   turn_on_.gyro_scale = params_.gyro.scale_factor + draw_vec(params_.gyro.scale_factor_sigma, draw);
   turn_on_.accel_scale = params_.accel.scale_factor + draw_vec(params_.accel.scale_factor_sigma, draw);
-  turn_on_.gyro_misalignment = params_.gyro.misalignment + draw_misalignment(params_.gyro.misalignment_sigma_rad, draw);
+  turn_on_.gyro_misalignment = params_.gyro.fixed_misalignment() + draw_misalignment(params_.gyro.misalignment_sigma_rad, draw);
   turn_on_.accel_misalignment =
-      params_.accel.misalignment + draw_misalignment(params_.accel.misalignment_sigma_rad, draw);
+      params_.accel.fixed_misalignment() + draw_misalignment(params_.accel.misalignment_sigma_rad, draw);
   gyro_T_ = turn_on_.gyro_matrix();
   accel_T_ = turn_on_.accel_matrix();
   reset();

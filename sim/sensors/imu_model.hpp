@@ -57,6 +57,12 @@ struct TriadErrors {
   Vec3 scale_factor_sigma = Vec3::Zero();   // per-run draw, 1 sigma (fraction)
   Mat3 misalignment = Mat3::Zero();         // fixed, off-diagonal only [rad]; (i,j): axis i picks up true axis j
   double misalignment_sigma_rad = 0.0;      // per-run draw of each off-diagonal entry, 1 sigma
+  // A fixed non-orthogonality: the symmetric part of the misalignment, (x,y) = (y,x) = [0],
+  // (x,z) = (z,x) = [1], (y,z) = (z,y) = [2], added to `misalignment` [rad]. The antisymmetric part
+  // is a rotation of the whole triad (the mounting); the symmetric part is what a motion
+  // calibration measures apart from it (calib::GyroMapEstimate's U, `otsimu characterise`).
+  Vec3 nonorthogonality = Vec3::Zero();
+  Mat3 fixed_misalignment() const;  // misalignment + the symmetric matrix of nonorthogonality
   double quantisation = 0.0;                // LSB size; 0 = no quantisation
   double range = kNoLimit;                  // saturation at +-range; infinity = none
   BiasChange bias_change;                   // deterministic drift since start-up
@@ -80,6 +86,7 @@ void serialize_triad(Archive* a, TriadErrors& e, bool gyro) {
   a->Visit(nv("scale_factor", &e.scale_factor).broadcast().in(Range::between(-0.5, 0.5)));
   a->Visit(nv("scale_factor_sigma", &e.scale_factor_sigma).broadcast().in(nonneg));
   a->Visit(nv("misalignment_sigma_deg", &e.misalignment_sigma_rad).unit(kRadPerDeg, kDegPerRad).in(nonneg));
+  a->Visit(nv("nonorthogonality", &e.nonorthogonality).in(Range::between(-0.5, 0.5)));
   a->Visit(nv(gyro ? "quantisation_deg_s" : "quantisation_m_s2", &e.quantisation).unit(u).in(nonneg));
   a->Visit(nv(gyro ? "range_deg_s" : "range_m_s2", &e.range).unit(u).none_as(0.0).in(nonneg));
   a->Visit(nv(gyro ? "bias_step_deg_s" : "bias_step_m_s2", &e.bias_change.step).unit(u).broadcast());

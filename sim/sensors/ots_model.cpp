@@ -54,6 +54,9 @@ void OtsParams::validate() const {
   require_nonneg(arrival_jitter_s, "arrival_jitter_s");
   require_nonneg(timestamp_jitter_s, "timestamp_jitter_s");
   require_nonneg(motion_noise_per_rad_s, "motion_noise_per_rad_s");
+  require_nonneg(correlated_sigma_rad, "correlated_sigma_rad");
+  require(std::isfinite(correlated_tau_s) && correlated_tau_s > 0.0,
+          "correlated_tau_s must be finite and > 0; got " + num(correlated_tau_s));
   require(outlier_probability >= 0.0 && outlier_probability <= 1.0,
           "outlier_probability must be in [0, 1]; got " + num(outlier_probability));
   require(three_sphere_probability >= 0.0 && three_sphere_probability <= 1.0,
@@ -186,6 +189,9 @@ void OtsModel::reset() {
   noise_ = rng_.child("noise");
   timing_ = rng_.child("timing");
   outliers_ = rng_.child("outliers");
+  correlated_ = rng_.child("correlated");
+  correlated_error_.setZero();
+  any_exposure_ = false;
   occlusion_.reset();
   last_arrival_ns_ = 0;
   any_arrival_ = false;
@@ -205,6 +211,16 @@ OtsModel::Frame OtsModel::measure(const TruthSample& at, const RigGeometry& rig)
   const double u_outlier = outliers_.uniform();
   const double u_three = outliers_.uniform();
   const double u_pick = outliers_.uniform();
+  // The correlated error, stepped to this exposure: e_k = phi e_k-1 + sigma sqrt(1 - phi^2) w_k,
+  // phi = exp(-dt / tau), drawn from its steady state at the first exposure.
+  if (params_.correlated_sigma_rad > 0) {
+    const Vec3 wc(correlated_.normal(), correlated_.normal(), correlated_.normal());
+    const double phi =
+        any_exposure_ ? std::exp(-ns_to_s(std::max<TimeNs>(at.t_ns - last_exposure_ns_, 0)) / params_.correlated_tau_s) : 0.0;
+    correlated_error_ = phi * correlated_error_ + params_.correlated_sigma_rad * std::sqrt(1.0 - phi * phi) * wc;
+  }
+  last_exposure_ns_ = at.t_ns;
+  any_exposure_ = true;
   // Motion blur: the marker's angular speed at the exposure (IMU2 rides on the marker body).
   const double blur = 1.0 + params_.motion_noise_per_rad_s * at.omega_I2_I2.norm();
 
@@ -254,6 +270,8 @@ OtsModel::Frame OtsModel::measure(const TruthSample& at, const RigGeometry& rig)
     }
   }
   s.visible = f.reason == OtsHidden::visible;
+  if (s.visible && params_.correlated_sigma_rad > 0)
+    s.q_OM = same_hemisphere((so3::exp_quat(correlated_error_) * s.q_OM).normalized(), at.q_OM);
   if (!s.visible) {
     s.q_OM = Quat::Identity();
     s.p_OM_O = Vec3::Zero();

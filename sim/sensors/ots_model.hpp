@@ -81,6 +81,16 @@ struct OtsParams {
   double motion_noise_per_rad_s = 0.0;
   double outlier_probability = 0.0;
   double three_sphere_probability = 0.0;
+  // - a correlated orientation error: a marker fit's error is a smooth function of where the
+  //   marker is in the camera's volume (calibration residuals, sphere-centre bias with the viewing
+  //   angle), so a moving marker carries it along. Modelled in time, per axis in O, as a
+  //   first-order Gauss-Markov process of steady-state sigma correlated_sigma_rad and correlation
+  //   time correlated_tau_s, stepped at every exposure and applied to the visible frames'
+  //   orientation, R_reported = Exp(e) R_noisy. `otsimu characterise` fits it from the gyro-OTS
+  //   disagreement in motion (fusion/characterisation/disagreement.hpp). Its draws come from its
+  //   own sub-stream ("correlated", 3 normals per frame, only when sigma > 0).
+  double correlated_sigma_rad = 0.0;
+  double correlated_tau_s = 1.0;
 
   OcclusionParams occlusion;  // windows, drop-outs, measurement volume
 
@@ -123,7 +133,8 @@ TruthSample truth_at(const TruthTrajectory& truth, TimeNs t_ns);
 class OtsModel {
  public:
   // Validates. Sub-streams of `rng`: "noise" (FLE or pose noise: a fixed 12 normals per frame,
-  // drawn for every frame, hidden or not), "timing" (2 normals per frame), "dropout".
+  // drawn for every frame, hidden or not), "timing" (2 normals per frame), "dropout", "outliers",
+  // "correlated".
   OtsModel(const OtsParams& params, Rng rng);
   void reset();
 
@@ -155,7 +166,10 @@ class OtsModel {
   OtsParams params_;
   Rng rng_;
   OcclusionModel occlusion_;
-  Rng noise_, timing_, outliers_;
+  Rng noise_, timing_, outliers_, correlated_;
+  Vec3 correlated_error_ = Vec3::Zero();  // the Gauss-Markov orientation error at the last exposure
+  TimeNs last_exposure_ns_ = 0;
+  bool any_exposure_ = false;
   TimeNs last_arrival_ns_ = 0;
   bool any_arrival_ = false;
 };
