@@ -106,8 +106,13 @@ std::string ots_noise_settings(const Args& args, const std::string& cmd, bool se
     ots_noise_source = args.has("ots-noise-deg") ? "--ots-noise-deg" : "calibration file";
     set.motion.ots_noise = false;
   } else if (sensors_given && set.sensors.ots.model == bench::OtsSpec::Model::kPose) {
-    const double sigma = set.sensors.ots.orientation_noise_deg * kRadPerDeg;
-    set.ots_cov_theta_O = Mat3::Identity() * sigma * sigma;
+    // The sensors' OTS model as the filters take it: the white noise and its growth with speed,
+    // sigma0 (1 + c |w|) = sigma0 + sigma0 c |w| (derive_filter_config adds the correlated error's
+    // variance, ots.correlated_noise_deg, to the white).
+    const bench::OtsSpec& o = set.sensors.ots;
+    const double white = o.orientation_noise_deg * kRadPerDeg;
+    set.ots_cov_theta_O = Mat3::Identity() * white * white;
+    set.ots_sigma_per_rad_s = white * o.motion_noise_per_deg_s * kDegPerRad;
     ots_noise_source = "--sensors (pose model)";
     set.motion.ots_noise = false;
   } else if (motion) {

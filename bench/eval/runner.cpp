@@ -148,6 +148,8 @@ sensors::OtsParams ots_params(const OtsSpec& spec) {
   p.motion_noise_per_rad_s = spec.motion_noise_per_deg_s * kDegPerRad;  // growth per deg/s -> per rad/s
   p.outlier_probability = spec.outlier_probability;
   p.three_sphere_probability = spec.three_sphere_probability;
+  p.correlated_sigma_rad = spec.correlated_noise_deg * kRadPerDeg;
+  p.correlated_tau_s = spec.correlated_noise_tau_s;
   p.occlusion.volume.enabled = spec.enforce_volume;
   return p;
 }
@@ -243,8 +245,12 @@ FilterConfig derive_filter_config(const Scenario& s, const FilterSpec& spec, con
   c.noise.gyroscope_random_walk = std::sqrt(rw2 + gm2);
   c.noise.accelerometer_noise_density = std::max(s.imu1.accelerometer_noise_density, imu.accelerometer_noise_density);
   c.noise.accelerometer_random_walk = std::max(s.imu1.accelerometer_random_walk, imu.accelerometer_random_walk);
-  c.noise.ots_orientation_cov_rad2 = setup.ots_cov_theta_O;
-  c.noise.ots_orientation_sigma_rad = std::sqrt(setup.ots_cov_theta_O.trace() / 3.0);
+  // The OTS's correlated error (ots.correlated_noise_deg) has no filter state: its variance is
+  // added to the white noise's, as the filter sees it.
+  const double corr = s.ots.correlated_noise_deg * kRadPerDeg;
+  const Mat3 ots_cov = setup.ots_cov_theta_O + Mat3::Identity() * corr * corr;
+  c.noise.ots_orientation_cov_rad2 = ots_cov;
+  c.noise.ots_orientation_sigma_rad = std::sqrt(ots_cov.trace() / 3.0);
   c.noise.tuning = spec.tuning;
   c.initial_gyro_bias_sigma_rad_s = spec.initial_gyro_bias_sigma_deg_s * kRadPerDeg;
   c.eskf.gate_probability = spec.gate_probability;

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -124,6 +125,33 @@ Json characterise_json(const Characterisation& c) {
   ots["native_rate_hz"] = c.ots_rate.rate_hz;
   ots["stamp_jitter_ms"] = c.ots_rate.jitter_s * 1e3;
   j["ots"] = ots;
+  if (c.disagreement) {
+    const characterisation::DisagreementFit& f = *c.disagreement;
+    Json g = Json::object();
+    g["lag_s"] = Json(f.lag_s);
+    std::vector<double> sd, model;
+    for (double v : f.var_rad2) sd.push_back(std::sqrt(v) * kDegPerRad);
+    for (double v : f.model_rad2) model.push_back(std::sqrt(v) * kDegPerRad);
+    g["residual_sigma_deg"] = Json(sd);
+    g["model_sigma_deg"] = Json(model);
+    g["independent_intervals"] = Json(f.independent);
+    g["ots_white_deg"] = f.ots_white_rad * kDegPerRad;
+    g["gyro_white_density_rad_s_sqrt_hz"] = f.gyro_white_density;
+    g["gyro_white_density_sigma_rad_s_sqrt_hz"] = f.gyro_white_density_sigma;
+    const auto gm = [](const characterisation::GaussMarkovFit& m, double unit) {
+      Json x = Json::object();
+      x["sigma"] = m.sigma * unit;
+      x["sigma_sigma"] = m.sigma_sigma * unit;
+      x["tau_s"] = m.tau_s;
+      x["tau_range_s"] = Json(std::vector<double>{m.tau_lo_s, m.tau_hi_s});
+      x["resolved"] = m.resolved;
+      return x;
+    };
+    g["ots_correlated_deg"] = gm(f.ots_correlated, kDegPerRad);
+    g["gyro_bias_deg_s"] = gm(f.gyro_bias, kDegPerRad);
+    g["chi2_per_dof"] = f.chi2_per_dof;
+    j["disagreement_in_motion"] = g;
+  }
   Json d = Json::object();
   d["expected_frames"] = c.dropouts.expected_frames;
   d["seen_frames"] = c.dropouts.seen_frames;
@@ -197,10 +225,48 @@ void allan_panel(plot::Axes& ax, const Characterisation& c, const std::string& s
   ax.xlabel("τ [s]").ylabel(gyro ? "σ(τ) [°/s]" : "σ(τ) [m/s²]").loglog().grid();
 }
 
+// The gyro-OTS disagreement in motion: the measured structure function with the fitted model, and
+// the model's terms one by one (what each error source contributes at each interval).
+void disagreement_panels(plot::Axes& ax, plot::Axes& terms, const Characterisation& c) {
+  ax.title("gyro vs OTS in motion: disagreement per axis over T").xlabel("T [s]").ylabel("σ [°]").loglog().grid();
+  terms.title("its model's terms").xlabel("T [s]").ylabel("σ [°]").loglog().grid();
+  if (!c.disagreement) return;
+  const characterisation::DisagreementFit& f = *c.disagreement;
+  std::vector<double> sd, model;
+  for (double v : f.var_rad2) sd.push_back(std::sqrt(v) * kDegPerRad);
+  for (double v : f.model_rad2) model.push_back(std::sqrt(v) * kDegPerRad);
+  ax.scatter(f.lag_s, sd, "measured (median, robust)");
+  ax.line(f.lag_s, model, fmt::format("model (χ²/dof {:.2f})", f.chi2_per_dof));
+  using M = characterisation::DisagreementModel;
+  const auto& oc = f.ots_correlated;
+  const auto& gb = f.gyro_bias;
+  const std::array<std::pair<std::string, M>, 4> parts{{
+      {fmt::format("OTS white {:.3f}°", f.ots_white_rad * kDegPerRad), M{f.ots_white_rad, 0, 1, 0, 0, 1}},
+      {fmt::format("OTS correlated {:.3f}°, τ {:.2g} s{}", oc.sigma * kDegPerRad, oc.tau_s, oc.resolved ? "" : " (unresolved)"),
+       M{0, oc.sigma, oc.tau_s, 0, 0, 1}},
+      {fmt::format("gyro white {:.2e} rad/s/√Hz", f.gyro_white_density), M{0, 0, 1, f.gyro_white_density, 0, 1}},
+      {fmt::format("gyro bias {:.3f}°/s, τ {:.2g} s{}", gb.sigma * kDegPerRad, gb.tau_s,
+                   c.rest_rules_out_gyro_bias ? " (the rest rules it out)" : gb.resolved ? "" : " (unresolved)"),
+       M{0, 0, 1, 0, gb.sigma, gb.tau_s}},
+  }};
+  std::size_t k = 0;
+  for (const auto& [label, m] : parts) {
+    std::vector<double> T, y;
+    for (double t : f.lag_s)
+      if (m(t) > 0) {
+        T.push_back(t);
+        y.push_back(std::sqrt(m(t)) * kDegPerRad);
+      }
+    if (T.size() >= 2) terms.line(T, y, label, plot::LineStyle{plot::cycle_color(k), 2.0});
+    ++k;
+  }
+  terms.scatter(f.lag_s, sd, "measured");
+}
+
 }  // namespace
 
 void plot_characterise(const Characterisation& c, const std::filesystem::path& path, plot::FigureFormat format) {
-  plot::Figure fig(1400, 1000, 2, 2);
+  plot::Figure fig(1400, 1500, 3, 2);
   fig.title("otsimu characterise: " + std::filesystem::path(c.source).filename().string());
   allan_panel(fig.axes(0, 0), c, "gyro");
   allan_panel(fig.axes(1, 0), c, "accel");
@@ -235,6 +301,7 @@ void plot_characterise(const Characterisation& c, const std::filesystem::path& p
     if (c.motion.offset) ax.vline(c.motion.offset->offset_s * 1e3, fmt::format("{:.2f} ms", c.motion.offset->offset_s * 1e3));
     ax.title("IMU-OTS time offset: cost").xlabel("offset [ms] (IMU stamp = OTS stamp + offset)").ylabel("residual [°]").grid();
   }
+  disagreement_panels(fig.axes(2, 0), fig.axes(2, 1), c);
   fig.save(path, format);
 }
 

@@ -149,6 +149,7 @@ void fit_rest_bias(Characterisation& c, const std::vector<Vec3>& gyro, const std
   }
   c.imu2.gyro.turn_on_bias = bias;
   c.imu2.gyro.turn_on_bias_sigma = Vec3::Zero();
+  c.rest_bias_sigma_rad_s = sigma;
   add(c, "imu2.gyro.turn_on_bias_deg_s", v3(bias * kDegPerRad), v3(sigma * kDegPerRad), "deg/s", true, "mean over the rest");
   add(c, "imu2.gyro.turn_on_bias_sigma_deg_s", {0.0}, {0.0}, "deg/s", true, "the bias is measured, not drawn");
   Vec3 f = Vec3::Zero();
@@ -192,6 +193,158 @@ void fit_ots_growth(Characterisation& c) {
   c.ots.motion_noise_per_deg_s = per_deg;
   add(c, "ots.motion_noise_per_deg_s", {per_deg}, {per_deg_sigma}, "per deg/s", true,
       "sigma(w) = orientation_noise_deg (1 + this |w| [deg/s])");
+}
+
+// A figure the motion fits better than the rest: the rest's entry stays as a comment.
+void supersede(Characterisation& c, const std::string& key, const std::string& why) {
+  for (FittedFigure& f : c.figures)
+    if (f.key == key && f.written) {
+      f.written = false;
+      f.note = "the rest's figure, " + why;
+    }
+}
+
+// The bias in motion against the rest's (after fit_disagreement's structure function).
+void fit_bias_step(Characterisation& c, const calib::GyroIntegral& gyro, std::span<const calib::OrientationIncrement> inc,
+                   const CharacteriseSettings& set) {
+  const MotionCalibrationResult& m = c.motion;
+  const ch::DisagreementFit& f = *c.disagreement;
+  // The bias in motion against the rest's: a change since start-up (the paper's motivation) the
+  // gyro-only filter keeps and the fusion filters learn. Its 1 sigma per axis: the rest's, and the
+  // motion mean's, the larger of two: from the disagreement at the longest interval T_L,
+  // sqrt(D(T_L)) / T_L over the T_motion / T_L independent intervals the motion holds; and from the
+  // scatter of the gyro map's bias refitted on five contiguous parts of the motion (a bias that
+  // depends on the motion, e.g. on the rate, scatters there and is no step).
+  if (m.map && !f.lag_s.empty()) {
+    const double TL = f.lag_s.back(), Tm = ns_to_s(inc.back().t1_ns - inc.front().t0_ns);
+    const double from_d = std::sqrt(f.var_rad2.back()) / TL / std::sqrt(std::max(1.0, Tm / TL));
+    constexpr int kParts = 5;
+    std::vector<Vec3> part_bias;
+    for (int k = 0; k < kParts; ++k) {
+      const std::size_t lo = inc.size() * static_cast<std::size_t>(k) / kParts;
+      const std::size_t hi = inc.size() * static_cast<std::size_t>(k + 1) / kParts;
+      try {
+        part_bias.push_back(calib::estimate_gyro_map(gyro, inc.subspan(lo, hi - lo), c.imu2.clock_offset_s, set.motion.fit).bias);
+      } catch (const std::exception&) {
+      }
+    }
+    Vec3 from_parts = Vec3::Constant(std::numeric_limits<double>::infinity());
+    if (part_bias.size() >= 3) {
+      Vec3 mean = Vec3::Zero(), var = Vec3::Zero();
+      for (const Vec3& b : part_bias) mean += b;
+      mean /= static_cast<double>(part_bias.size());
+      for (const Vec3& b : part_bias) var += (b - mean).cwiseAbs2();
+      const double n = static_cast<double>(part_bias.size());
+      from_parts = (var / (n - 1.0) / n).cwiseSqrt();
+    }
+    const Vec3 step = m.map->bias - c.imu2.gyro.turn_on_bias;
+    // Written when the change is beyond the 99 % point of chi-square(3) (11.34) over its axes.
+    Vec3 sigma;
+    double chi2 = 0;
+    for (int i = 0; i < 3; ++i) {
+      sigma[i] = std::hypot(c.rest_bias_sigma_rad_s[i], std::max(from_d, from_parts[i]));
+      chi2 += std::pow(step[i] / sigma[i], 2);
+    }
+    const bool beyond = chi2 > 11.345;
+    if (beyond) {
+      c.imu2.gyro.bias_change.step = step;
+      c.imu2.gyro.bias_change.step_time_s = c.rest_s;
+      add(c, "imu2.gyro.bias_step_deg_s", v3(step * kDegPerRad), v3(sigma * kDegPerRad), "deg/s", true,
+          fmt::format("the bias in motion (the motion calibration's) less the rest's; chi-square {:.1f} over 3 axes", chi2));
+      add(c, "imu2.gyro.bias_step_time_s", {c.rest_s}, {}, "s", true, "at the rest's end");
+    } else {
+      add(c, "imu2.gyro.bias_step_deg_s", v3(step * kDegPerRad), v3(sigma * kDegPerRad), "deg/s", false,
+          fmt::format("the bias in motion less the rest's: chi-square {:.1f} over 3 axes, within the 99 % point of none "
+                      "(1 sigma [{:.3g}, {:.3g}, {:.3g}] deg/s)",
+                      chi2, sigma[0] * kDegPerRad, sigma[1] * kDegPerRad, sigma[2] * kDegPerRad));
+    }
+  }
+}
+
+// The gyro and the OTS in motion (disagreement.hpp): the structure function of their disagreement
+// over 1 frame to tens of seconds, with the gyro map the filters would get applied (the motion
+// calibration's G, observable enough to apply or not: the twin's sensor carries the same).
+void fit_disagreement(Characterisation& c, const calib::GyroIntegral& gyro,
+                      std::span<const calib::OrientationIncrement> inc, const CharacteriseSettings& set) {
+  const MotionCalibrationResult& m = c.motion;
+  const Mat3 G = m.map ? m.map->G : set.q_MI2.toRotationMatrix();
+  const Vec3 bias = m.map ? m.map->bias : c.imu2.gyro.turn_on_bias;
+  try {
+    c.disagreement = ch::fit_disagreement(gyro, inc, c.imu2.clock_offset_s, G, bias, set.disagreement);
+  } catch (const std::invalid_argument& x) {
+    warn(c, std::string("the gyro and the OTS in motion were not fitted: ") + x.what());
+    return;
+  }
+  const ch::DisagreementFit& f = *c.disagreement;
+  fit_bias_step(c, gyro, inc, set);
+  // The gyro's white noise: the motion's where it is clearly above the rest's (what the windows see).
+  const double rest_n = c.imu2.gyroscope_noise_density;
+  if (f.gyro_white_density > rest_n + 2.0 * f.gyro_white_density_sigma) {
+    supersede(c, "imu2.gyroscope_noise_density", "below the motion's (the disagreement's white gyro term)");
+    c.imu2.gyroscope_noise_density = f.gyro_white_density;
+    add(c, "imu2.gyroscope_noise_density", {f.gyro_white_density}, {f.gyro_white_density_sigma}, "rad/s/sqrt(Hz)", true,
+        fmt::format("in motion: the disagreement's white gyro term, {:.3g}x the rest's", f.gyro_white_density / rest_n));
+  } else {
+    add(c, "imu2.gyroscope_noise_density (in motion)", {f.gyro_white_density}, {f.gyro_white_density_sigma},
+        "rad/s/sqrt(Hz)", false, "the disagreement's white gyro term: not above the rest's, which stays");
+  }
+  const auto range = [](const ch::GaussMarkovFit& g) {
+    return fmt::format("1 sigma range {:.3g}..{:.3g} s", g.tau_lo_s, g.tau_hi_s);
+  };
+  const ch::GaussMarkovFit& b = f.gyro_bias;
+  // The disagreement cannot tell which sensor errs; the rest can for the gyro: a Gauss-Markov bias
+  // of (sigma, tau) has the Allan deviation of IEEE Std 952's exponentially correlated noise,
+  // AVAR(T) = (q tau^2 / T) (1 - (tau / 2T) (3 - 4 e^(-T/tau) + e^(-2T/tau))), q = 2 sigma^2 / tau.
+  // Where it exceeds twice the rest's (largest axis, T >= 1 s) the gyro at rest had no such bias:
+  // the growth is the motion's (a slow OTS wander, or a g-sensitivity), and a filter tuned for a
+  // wandering bias would follow it. It is then left out.
+  double rest_excess = 0.0, at_T = 0.0;
+  if (b.resolved)
+    for (const AllanChannel& ac : c.allan.channels) {
+      if (ac.name.rfind("gyro", 0) != 0) continue;
+      for (const ch::AllanPoint& pt : ac.curve) {
+        if (pt.tau_s < 1.0) continue;
+        const double T = pt.tau_s, tau = b.tau_s, q = 2.0 * b.sigma * b.sigma / tau;
+        const double avar = q * tau * tau / T * (1.0 - tau / (2.0 * T) * (3.0 - 4.0 * std::exp(-T / tau) + std::exp(-2.0 * T / tau)));
+        const double ratio = std::sqrt(std::max(avar, 0.0)) / pt.adev;
+        if (ratio > rest_excess) {
+          rest_excess = ratio;
+          at_T = T;
+        }
+      }
+    }
+  const bool rest_allows = rest_excess <= 2.0;
+  c.rest_rules_out_gyro_bias = b.resolved && !rest_allows;
+  if (b.resolved && rest_allows) {
+    const std::string why = "superseded by the motion's (the disagreement's Gauss-Markov gyro term)";
+    supersede(c, "imu2.gyro.bias_instability_deg_s", why);
+    supersede(c, "imu2.gyro.bias_instability_tau_s", why);
+    require_range(b.sigma * kDegPerRad, 0, 100, "imu2.gyro.bias_instability_deg_s", "the gyro's bias in motion");
+    c.imu2.gyro.bias_instability_sigma = Vec3::Constant(b.sigma);
+    c.imu2.gyro.bias_instability_tau_s = Vec3::Constant(b.tau_s);
+    add(c, "imu2.gyro.bias_instability_deg_s", {b.sigma * kDegPerRad}, {b.sigma_sigma * kDegPerRad}, "deg/s", true,
+        "a Gauss-Markov bias in motion (the gyro-OTS disagreement)");
+    add(c, "imu2.gyro.bias_instability_tau_s", {b.tau_s}, {}, "s", true, "its correlation time, " + range(b));
+  } else {
+    add(c, "imu2.gyro.bias_instability_deg_s (in motion)", {b.sigma * kDegPerRad}, {b.sigma_sigma * kDegPerRad}, "deg/s",
+        false,
+        !b.resolved ? fmt::format("not resolved in motion (tau {:.3g} s, {})", b.tau_s, range(b))
+                    : fmt::format("tau {:.3g} s: the rest's gyro contradicts it (its Allan deviation would be {:.1f}x the "
+                                  "rest's at {:.3g} s): the disagreement's growth is not the gyro's bias",
+                                  b.tau_s, rest_excess, at_T));
+  }
+  const ch::GaussMarkovFit& o = f.ots_correlated;
+  if (o.resolved) {
+    require_range(o.sigma * kDegPerRad, 0, 10, "ots.correlated_noise_deg", "the OTS's correlated error in motion");
+    c.ots.correlated_noise_deg = o.sigma * kDegPerRad;
+    c.ots.correlated_noise_tau_s = o.tau_s;
+    add(c, "ots.correlated_noise_deg", {c.ots.correlated_noise_deg}, {o.sigma_sigma * kDegPerRad}, "deg", true,
+        "a Gauss-Markov orientation error in motion (the gyro-OTS disagreement levels off)");
+    add(c, "ots.correlated_noise_tau_s", {o.tau_s}, {}, "s", true, "its correlation time, " + range(o));
+  } else {
+    add(c, "ots.correlated_noise_deg", {o.sigma * kDegPerRad}, {o.sigma_sigma * kDegPerRad}, "deg", false,
+        fmt::format("not resolved in motion (tau {:.3g} s, {})", o.tau_s, range(o)));
+  }
 }
 
 // Offset, mounting, gyro scale and the OTS noise's growth, from the motion after the rest.
@@ -257,13 +410,24 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
       std::vector<double> grid;
       for (int i = 0; i < set.offset_curve_points; ++i)
         grid.push_back(centre + set.offset_curve_half_width_s * (2.0 * i / (set.offset_curve_points - 1) - 1.0));
-      c.offset_cost = ch::time_offset_cost(calib::GyroIntegral(t, w), inc, grid, ms.fit);
+      const calib::GyroIntegral integral(t, w);
+      c.offset_cost = ch::time_offset_cost(integral, inc, grid, ms.fit);
+      fit_disagreement(c, integral, inc, set);
     }
   }
 
-  // 2. Mounting and the gyro's scale.
-  if (m.map && m.map->observable) {
+  // 2. Mounting, scale and non-orthogonality: the motion calibration's estimates, written whenever
+  // the marker turned enough to make them (its excitation threshold), with no per-run draw (they
+  // are measured). When the replays cannot apply them (known too poorly to correct) the twin's
+  // sensor still has them, as the real one does, and its filters are not told of them either; left
+  // out, the scenario's defaults would draw the paper's EBIMU errors (1 % scale, 0.34 deg
+  // misalignment) instead of this rig's.
+  if (m.map && (m.map->observable || m.map->excitation_rad_s >= ms.fit.min_excitation_rad_s)) {
     const calib::GyroMapEstimate& g = *m.map;
+    const std::string how = g.observable ? "" : "; the replays do not apply it (" + m.map_note + ")";
+    if (!g.observable)
+      warn(c, "calibration.mounting_error_deg and the gyro's scale and non-orthogonality are written though the "
+              "replays cannot correct them (" + m.map_note + "): the twin's sensor carries them as the real one does");
     const Vec3 e = so3::log((g.q_MI2 * set.q_MI2.conjugate()).normalized()) * kDegPerRad;
     if (!(e.norm() <= 45.0))
       throw std::invalid_argument(fmt::format("the recording's R_MI2 is {:.1f} deg from the given one ({}): beyond "
@@ -271,18 +435,23 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
                                               e.norm(), c.calibration_source));
     c.calibration.mounting_error_deg = e;
     add(c, "calibration.mounting_error_deg", v3(e), v3(g.rotation_sigma_rad * kDegPerRad), "deg", true,
-        "Log(R_MI2 estimated * R_MI2 given^T), marker frame");
+        "Log(R_MI2 estimated * R_MI2 given^T), marker frame" + how);
     const Mat3 T = g.U.inverse();
     const Vec3 s = T.diagonal() - Vec3::Ones();
     for (int i = 0; i < 3; ++i) require_range(s[i], -0.5, 0.5, "imu2.gyro.scale_factor", "the gyro's scale");
     c.imu2.gyro.scale_factor = s;
     c.imu2.gyro.scale_factor_sigma = Vec3::Zero();
-    add(c, "imu2.gyro.scale_factor", v3(s), v3(g.scale_sigma), "", true, "diag(U^-1) - 1");
+    add(c, "imu2.gyro.scale_factor", v3(s), v3(g.scale_sigma), "", true, "diag(U^-1) - 1" + how);
     add(c, "imu2.gyro.scale_factor_sigma", {0.0}, {0.0}, "", true, "the scale is measured, not drawn");
     c.nonorthogonality = Vec3(T(0, 1), T(0, 2), T(1, 2));
     c.nonorthogonality_sigma = g.nonorthogonality_sigma;
-    add(c, "imu2.gyro.nonorthogonality_xy_xz_yz", v3(c.nonorthogonality), v3(g.nonorthogonality_sigma), "", false,
-        "no scenario key holds a fixed misalignment (only misalignment_sigma_deg, a per-run draw)");
+    for (int i = 0; i < 3; ++i)
+      require_range(c.nonorthogonality[i], -0.5, 0.5, "imu2.gyro.nonorthogonality", "the gyro's non-orthogonality");
+    c.imu2.gyro.nonorthogonality = c.nonorthogonality;
+    c.imu2.gyro.misalignment_sigma_rad = 0.0;
+    add(c, "imu2.gyro.nonorthogonality", v3(c.nonorthogonality), v3(g.nonorthogonality_sigma), "", true,
+        "U^-1's off-diagonal xy, xz, yz (the symmetric part; the mounting holds the rest)" + how);
+    add(c, "imu2.gyro.misalignment_sigma_deg", {0.0}, {0.0}, "deg", true, "measured, not drawn");
   } else {
     const std::string why = m.map ? m.map_note : "no motion calibration: " + m.map_note;
     for (const char* key : {"calibration.mounting_error_deg", "imu2.gyro.scale_factor"})

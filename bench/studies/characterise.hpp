@@ -18,8 +18,17 @@
 //                                  a reading averages the interval ending at its stamp)
 //       calibration.mounting_error_deg   Log(R_MI2_est R_MI2_given^T): the filters of a scenario are
 //                                  given Exp(-error) R_MI2, as the real ones were given --calibration's
-//       imu2.gyro.scale_factor     diag(U^-1) - 1 (scale_factor_sigma: 0); the non-orthogonality
+//       imu2.gyro.scale_factor     diag(U^-1) - 1 (scale_factor_sigma: 0); these two also when the
+//                                  replays cannot apply them but a component is beyond 3 sigma; the non-orthogonality
 //                                  (U^-1's off-diagonal) has no fixed-value key: JSON and a comment
+//       imu2.gyro.bias_instability_deg_s / _tau_s   when the motion resolves them: a Gauss-Markov
+//                                  bias from the structure function of the gyro-OTS disagreement
+//                                  (disagreement.hpp), which also gives the white noise in motion
+//                                  (JSON and a comment: the fragment's density is the rest's)
+//       imu2.gyro.bias_step_deg_s / _time_s   the bias in motion less the rest's, at the rest's
+//                                  end, when beyond the 99 % point of chi-square(3) (a change since
+//                                  start-up; its sigma from the disagreement and five parts' scatter)
+//       ots.correlated_noise_deg / _tau_s   the OTS's time-correlated error, when resolved
 //       ots.model: pose, ots.orientation_noise_deg, ots.motion_noise_per_deg_s
 //                                  sigma(w) = sigma0 (1 + c |w|) through the speed bins of the
 //                                  motion residuals (characterise.hpp's fit_ots_noise_growth)
@@ -43,6 +52,7 @@
 #include "bench/studies/real_rig.hpp"
 #include "bench/studies/replay.hpp"
 #include "fusion/characterisation/characterise.hpp"
+#include "fusion/characterisation/disagreement.hpp"
 
 namespace otsimu::bench {
 
@@ -57,6 +67,7 @@ struct CharacteriseSettings {
   // The testbed's physics step (models/: MuJoCo's timestep): the simulated IMU samples its truth,
   // so imu2.rate_hz is written as the nearest rate whose period is a whole number of steps.
   double truth_step_s = 1e-3;
+  characterisation::DisagreementOptions disagreement;  // the gyro and the OTS in motion
 };
 
 // One fitted figure: its scenario key (dotted), value and 1 sigma in the key's unit, and whether
@@ -81,11 +92,14 @@ struct Characterisation {
   std::string movement_source;
   std::optional<double> ots_rest_sigma_rad;  // the OTS spread over the rest, per axis
   std::size_t ots_rest_frames = 0;
+  Vec3 rest_bias_sigma_rad_s = Vec3::Zero();  // 1 sigma of the rest's mean gyro rate
   double accel_bias_along_gravity_m_s2 = 0.0, accel_bias_along_gravity_sigma_m_s2 = 0.0;
   MotionCalibrationResult motion;
   double rms_rate_rad_s = 0.0;  // IMU2 after the rest, less the rest's bias
   characterisation::StillNoise ots_still;  // frame to frame over the rest (the line's point at zero speed)
   std::optional<characterisation::OtsNoiseGrowth> ots_growth;
+  std::optional<characterisation::DisagreementFit> disagreement;  // the gyro and the OTS in motion
+  bool rest_rules_out_gyro_bias = false;  // its Gauss-Markov gyro term is more than the rest's Allan curve allows
   std::vector<std::pair<double, double>> offset_cost;  // (offset [s], RMS residual [rad])
   Vec3 nonorthogonality = Vec3::Zero(), nonorthogonality_sigma = Vec3::Zero();  // xy, xz, yz of U^-1
 

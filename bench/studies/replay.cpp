@@ -323,6 +323,7 @@ ReplayStreams replay_streams(const Recording& rec, const ReplaySettings& set, co
 FusionCalibration replay_calibration(const ReplaySettings& set, sensors::SampleStream& stream, ReplayResult& out) {
   FusionCalibration cal = set.calibration;
   out.ots_cov_theta_O = set.ots_cov_theta_O;
+  out.ots_sigma_per_rad_s = set.ots_sigma_per_rad_s;
   if (set.faults.any()) out.faults_hidden = inject_dropouts(stream, set.faults);
   if (set.motion_calibration) {
     MotionCalibrationSettings ms = set.motion;

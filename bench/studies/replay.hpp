@@ -103,6 +103,7 @@ struct ReplaySettings {
   Scenario sensors;
   // The filters' OTS orientation noise in O [rad^2] (bench: the OTS model's prediction).
   Mat3 ots_cov_theta_O = Mat3::Identity() * std::pow(0.12 * kRadPerDeg, 2);
+  double ots_sigma_per_rad_s = 0.0;  // the filters' OTS noise growth with the angular speed [rad per rad/s], when given
   Vec3 tip_dir_M = Vec3::UnitZ();
   double instrument_length_m = 0.3;
   double max_gap_periods = 1.5;         // OTS reference gaps (see above)

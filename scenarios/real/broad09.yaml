@@ -24,17 +24,19 @@ imu2:
   # per axis on trial 09 (3 g on the accelerometer) without clipping.
   gyro: {range_deg_s: 2000}
   accel: {range_m_s2: 156.9}
-  # The gyro's white noise while the instrument moves: 0.1790 deg/s/sqrt(Hz), what the motion
-  # calibration finds in the residuals' growth with the interval (characterise.json,
-  # motion_calibration.ots_noise.gyro_noise_density_deg_s_sqrt_hz), many times the density at rest
-  # that the fragment gives. The simulator's IMU has one white noise, so the twin takes the one the
-  # windows see; the variant below keeps the rest's and shows what that misses.
-  gyroscope_noise_density: 0.003127
 ots: {rate_hz: 285.714, enforce_volume: false}
 occlusion: {schedule_window: false}   # the replays withhold their own windows
 calibration: {source: truth}
 filters: [eskf, paper, gyro]
+# The fragment holds what the trial shows in motion (characterise.json "disagreement_in_motion":
+# the gyro-OTS disagreement over 0.05 to 25 s): the OTS's time-correlated error, the gyro's white
+# noise where the motion's is above the rest's, and the bias change since the rest. The second
+# variant takes those three out, keeping the rest's noise and the motion calibration's mounting,
+# scale and non-orthogonality, and so says what they are worth.
 variants:
-  - label: fitted, gyro noise in motion
-  - label: fitted, gyro noise at rest
-    imu2: {gyroscope_noise_density: 9.9114e-05}
+  - label: fitted
+  - label: fitted without the motion's noise
+    imu2:
+      gyroscope_noise_density: 9.9114e-05
+      gyro: {bias_step_deg_s: 0}
+    ots: {correlated_noise_deg: 0}

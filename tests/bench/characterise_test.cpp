@@ -32,6 +32,11 @@ struct Known {
   double ots_per_deg_s = 0.01;     // sigma doubles at 100 deg/s
   double dropout = 0.04;
   double imu_rate = 200.0, ots_rate = 20.0;
+  // A real rig in motion (off by default): the OTS's correlated error, a bias change at the rest's
+  // end, a fixed non-orthogonality.
+  double ots_correlated_deg = 0.0, ots_correlated_tau_s = 0.3;
+  Vec3 bias_step_deg_s = Vec3::Zero();
+  Vec3 nonorthogonality = Vec3::Zero();
 };
 
 // Body rate of the marker during the motion: three sines per axis, about 1.5 rad/s RMS.
@@ -83,6 +88,11 @@ Simulated simulate(const Known& k, std::uint64_t seed) {
   p.imu2.gyro.turn_on_bias = Vec3(0.01, -0.005, 0.02);
   p.imu2.gyro.scale_factor = k.scale;
   p.imu2.clock_offset_s = k.offset_s;
+  p.imu2.gyro.bias_change.step = k.bias_step_deg_s * kRadPerDeg;
+  p.imu2.gyro.bias_change.step_time_s = k.rest_s;
+  p.imu2.gyro.nonorthogonality = k.nonorthogonality;
+  p.ots.correlated_sigma_rad = k.ots_correlated_deg * kRadPerDeg;
+  p.ots.correlated_tau_s = k.ots_correlated_tau_s;
   p.ots.rate_hz = k.ots_rate;
   p.ots.mode = sensors::OtsNoiseMode::pose;
   p.ots.pose_orientation_sigma_deg = k.ots_sigma_deg;
@@ -162,6 +172,49 @@ TEST_CASE("characterise recovers a simulated rig's noise densities, offset, moun
     CHECK((s.imu2.gyro.scale_factor - c.imu2.gyro.scale_factor).norm() < 1e-8);
     CHECK(s.imu2.gyroscope_random_walk == sensors::ImuParams{}.gyroscope_random_walk);  // not fitted: default
   }
+}
+
+TEST_CASE("characterise recovers a rig's correlated OTS error, bias change and non-orthogonality in motion",
+          "[characterise]") {
+  Known k;
+  k.ots_correlated_deg = 0.06;
+  k.bias_step_deg_s = Vec3(0.05, -0.03, 0.02);
+  k.nonorthogonality = Vec3(0.002, -0.001, 0.0015);
+  k.motion_s = 300;
+  k.dropout = 0.0;
+  const Simulated sim = simulate(k, 41);
+  CharacteriseSettings set;
+  set.rest_s = k.rest_s;
+  set.q_MI2 = sim.q_MI2_given;
+  const Characterisation c = characterise(sim.rec, set, "simulated");
+  std::string warnings;
+  for (const std::string& w : c.warnings) warnings += w + "\n";
+  INFO(characterise_table(c) << warnings);
+  REQUIRE(c.disagreement);
+  // The correlated OTS error within 20 %, its correlation time inside the fitted range.
+  REQUIRE(figure(c, "ots.correlated_noise_deg").written);
+  CHECK(c.ots.correlated_noise_deg == Approx(k.ots_correlated_deg).epsilon(0.20));
+  CHECK(c.disagreement->ots_correlated.tau_lo_s <= k.ots_correlated_tau_s);
+  CHECK(c.disagreement->ots_correlated.tau_hi_s >= k.ots_correlated_tau_s);
+  // The bias change within 0.02 deg/s per axis and 4 of its sigmas (five parts' scatter: a sigma
+  // itself uncertain by about a third), at the rest's end.
+  const FittedFigure& step = figure(c, "imu2.gyro.bias_step_deg_s");
+  REQUIRE(step.written);
+  for (int i = 0; i < 3; ++i) {
+    const double e = std::abs(c.imu2.gyro.bias_change.step[i] * kDegPerRad - k.bias_step_deg_s[i]);
+    CHECK(e < 4 * step.sigma[static_cast<std::size_t>(i)]);
+    CHECK(e < 0.02);
+  }
+  CHECK(c.imu2.gyro.bias_change.step_time_s == Approx(k.rest_s).margin(0.5));
+  // The non-orthogonality within 0.05 %, written with no per-run draw.
+  CHECK((c.imu2.gyro.nonorthogonality - k.nonorthogonality).cwiseAbs().maxCoeff() < 5e-4);
+  CHECK(c.imu2.gyro.misalignment_sigma_rad == 0.0);
+  // The gyro's white noise in motion is the rest's here: not superseded.
+  CHECK(c.imu2.gyroscope_noise_density == Approx(k.gyro_density).epsilon(0.10));
+  const std::string yaml = characterised_yaml(c);
+  CHECK(yaml.find("correlated_noise_tau_s:") != std::string::npos);
+  CHECK(yaml.find("nonorthogonality:") != std::string::npos);
+  CHECK_NOTHROW(check_fragment_loads(yaml));
 }
 
 TEST_CASE("characterise leaves out what a recording cannot show and refuses a rest too short", "[characterise]") {
