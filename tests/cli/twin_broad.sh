@@ -26,7 +26,7 @@ for t in "${trials[@]}"; do
   verdict() {  # verdict VARIANT_LABEL FILTER -> yes / no (...)
     awk -v v="$1" -v f="$2" '/^twin variant/ { on = 1; next } /^end-of-window/ { on = 0 }
       on { lab = substr($0, 1, 29); sub(/ +$/, "", lab); if (lab == v) cur = v; else if (lab != "") cur = "";
-           line = $0; sub(/^.{29}/, "", line); split(line, a, " ");
+           line = substr($0, 30); split(line, a, " ");
            if (cur == v && a[1] == f) { print (line ~ /yes$/) ? "yes" : "no"; exit } }' "$out.txt"
   }
   ratio() {  # the fitted variant's eskf/gyro relative error verdict
@@ -36,7 +36,7 @@ for t in "${trials[@]}"; do
   # median of gyro-only in a variant's rows; the real figure
   field() { awk -v v="$1" -v f="$2" -v k="$3" '/^twin variant/ { on = 1; next } /^end-of-window/ { on = 0 }
       on { lab = substr($0, 1, 29); sub(/ +$/, "", lab); if (lab == v) cur = v; else if (lab != "") cur = "";
-           line = $0; sub(/^.{29}/, "", line); split(line, a, " "); if (cur == v && a[1] == f) { print a[k]; exit } }' "$out.txt"; }
+           line = substr($0, 30); split(line, a, " "); if (cur == v && a[1] == f) { print a[k]; exit } }' "$out.txt"; }
   real_g=$(field "fitted" gyro 2) fit_g=$(field "fitted" gyro 4)
   pap_g=$(field "broad${t}_paper_sensors" gyro 4)
   awk -v r="$real_g" -v f="$fit_g" -v p="$pap_g" 'BEGIN { d1 = f - r; d2 = p - r; if (d1 < 0) d1 = -d1; if (d2 < 0) d2 = -d2; exit !(d1 < d2) }' ||
