@@ -241,7 +241,7 @@ void disagreement_panels(plot::Axes& ax, plot::Axes& terms, const Characterisati
   const auto& oc = f.ots_correlated;
   const auto& gb = f.gyro_bias;
   const std::array<std::pair<std::string, M>, 4> parts{{
-      {fmt::format("OTS white {:.3f}°", f.ots_white_rad * kDegPerRad), M{f.ots_white_rad, 0, 1, 0, 0, 1}},
+      {fmt::format("OTS white {:.3f}° per frame (√2: both ends)", f.ots_white_rad * kDegPerRad), M{f.ots_white_rad, 0, 1, 0, 0, 1}},
       {fmt::format("OTS correlated {:.3f}°, τ {:.2g} s{}", oc.sigma * kDegPerRad, oc.tau_s, oc.resolved ? "" : " (unresolved)"),
        M{0, oc.sigma, oc.tau_s, 0, 0, 1}},
       {fmt::format("gyro white {:.2e} rad/s/√Hz", f.gyro_white_density), M{0, 0, 1, f.gyro_white_density, 0, 1}},
