@@ -33,7 +33,7 @@ Synthetic make(const Truth& p, double duration_s, std::uint64_t seed, double gap
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   const double imu_dt = 0.005, ots_dt = 0.05;
-  const auto rate = [rate_scale](double t) {
+  const auto rate = [rate_scale](double t) -> Vec3 {  // a Vec3, not an Eigen expression over a temporary
     return rate_scale * Vec3(0.3 * std::sin(0.21 * t), 0.2 * std::cos(0.13 * t), 0.25 + 0.1 * std::sin(0.07 * t));
   };
   Synthetic s;
