@@ -443,13 +443,12 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
     c.imu2.gyro.scale_factor_sigma = Vec3::Zero();
     add(c, "imu2.gyro.scale_factor", v3(s), v3(g.scale_sigma), "", true, "diag(U^-1) - 1" + how);
     add(c, "imu2.gyro.scale_factor_sigma", {0.0}, {0.0}, "", true, "the scale is measured, not drawn");
-    c.nonorthogonality = Vec3(T(0, 1), T(0, 2), T(1, 2));
-    c.nonorthogonality_sigma = g.nonorthogonality_sigma;
+    const Vec3 nonorthogonality(T(0, 1), T(0, 2), T(1, 2));
     for (int i = 0; i < 3; ++i)
-      require_range(c.nonorthogonality[i], -0.5, 0.5, "imu2.gyro.nonorthogonality", "the gyro's non-orthogonality");
-    c.imu2.gyro.nonorthogonality = c.nonorthogonality;
+      require_range(nonorthogonality[i], -0.5, 0.5, "imu2.gyro.nonorthogonality", "the gyro's non-orthogonality");
+    c.imu2.gyro.nonorthogonality = nonorthogonality;
     c.imu2.gyro.misalignment_sigma_rad = 0.0;
-    add(c, "imu2.gyro.nonorthogonality", v3(c.nonorthogonality), v3(g.nonorthogonality_sigma), "", true,
+    add(c, "imu2.gyro.nonorthogonality", v3(nonorthogonality), v3(g.nonorthogonality_sigma), "", true,
         "U^-1's off-diagonal xy, xz, yz (the symmetric part; the mounting holds the rest)" + how);
     add(c, "imu2.gyro.misalignment_sigma_deg", {0.0}, {0.0}, "deg", true, "measured, not drawn");
   } else {

@@ -101,7 +101,6 @@ struct Characterisation {
   std::optional<characterisation::DisagreementFit> disagreement;  // the gyro and the OTS in motion
   bool rest_rules_out_gyro_bias = false;  // its Gauss-Markov gyro term is more than the rest's Allan curve allows
   std::vector<std::pair<double, double>> offset_cost;  // (offset [s], RMS residual [rad])
-  Vec3 nonorthogonality = Vec3::Zero(), nonorthogonality_sigma = Vec3::Zero();  // xy, xz, yz of U^-1
 
   // The fragment's values (the scenario structs; only the keys of `figures` that are written).
   sensors::ImuParams imu2;

@@ -111,6 +111,20 @@ Simulated simulate(const Known& k, std::uint64_t seed) {
   return out;
 }
 
+// characterise() on a simulated recording with the rest and the given R_MI2 the simulation used.
+Characterisation characterise_known(const Simulated& sim, const Known& k) {
+  CharacteriseSettings set;
+  set.rest_s = k.rest_s;
+  set.q_MI2 = sim.q_MI2_given;
+  return characterise(sim.rec, set, "simulated");
+}
+
+std::string warnings_text(const Characterisation& c) {
+  std::string s;
+  for (const std::string& w : c.warnings) s += w + "\n";
+  return s;
+}
+
 const FittedFigure& figure(const Characterisation& c, const std::string& key) {
   for (const FittedFigure& f : c.figures)
     if (f.key == key) return f;
@@ -125,13 +139,8 @@ TEST_CASE("characterise recovers a simulated rig's noise densities, offset, moun
   const Known k;
   for (const std::uint64_t seed : {1u, 2u}) {
     const Simulated sim = simulate(k, seed);
-    CharacteriseSettings set;
-    set.rest_s = k.rest_s;
-    set.q_MI2 = sim.q_MI2_given;
-    const Characterisation c = characterise(sim.rec, set, "simulated");
-    std::string warnings;
-    for (const std::string& w : c.warnings) warnings += w + "\n";
-    INFO("seed " << seed << "\n" << characterise_table(c) << warnings);
+    const Characterisation c = characterise_known(sim, k);
+    INFO("seed " << seed << "\n" << characterise_table(c) << warnings_text(c));
     // Noise densities within 10 %.
     CHECK(c.imu2.gyroscope_noise_density == Approx(k.gyro_density).epsilon(0.10));
     CHECK(c.imu2.accelerometer_noise_density == Approx(k.accel_density).epsilon(0.10));
@@ -182,14 +191,8 @@ TEST_CASE("characterise recovers a rig's correlated OTS error, bias change and n
   k.nonorthogonality = Vec3(0.002, -0.001, 0.0015);
   k.motion_s = 300;
   k.dropout = 0.0;
-  const Simulated sim = simulate(k, 41);
-  CharacteriseSettings set;
-  set.rest_s = k.rest_s;
-  set.q_MI2 = sim.q_MI2_given;
-  const Characterisation c = characterise(sim.rec, set, "simulated");
-  std::string warnings;
-  for (const std::string& w : c.warnings) warnings += w + "\n";
-  INFO(characterise_table(c) << warnings);
+  const Characterisation c = characterise_known(simulate(k, 41), k);
+  INFO(characterise_table(c) << warnings_text(c));
   REQUIRE(c.disagreement);
   // The correlated OTS error within 20 %, its correlation time inside the fitted range.
   REQUIRE(figure(c, "ots.correlated_noise_deg").written);
