@@ -83,6 +83,43 @@ std::string characterised_yaml(const Characterisation& c) {
   return h + select_keys(y.str(), keep);
 }
 
+namespace {
+
+// The two checks of the disagreement's gyro terms: the gyro's own high-frequency noise and its
+// g-sensitivity (bench/studies/characterise.hpp).
+void add_gyro_checks(Json& j, const Characterisation& c) {
+  if (c.gyro_hf_rest.triplets > 0) {
+    Json h = Json::object();
+    h["rest_density_rad_s_sqrt_hz"] = Json(std::vector<double>{c.gyro_hf_rest.density.begin(), c.gyro_hf_rest.density.end()});
+    if (c.gyro_hf_motion.triplets > 0)
+      h["motion_density_rad_s_sqrt_hz"] =
+          Json(std::vector<double>{c.gyro_hf_motion.density.begin(), c.gyro_hf_motion.density.end()});
+    h["white_density_bound_in_motion_rad_s_sqrt_hz"] = c.gyro_hf_bound_density;
+    j["gyro_high_frequency_noise"] = h;
+  }
+  if (c.g_sensitivity) {
+    const characterisation::GSensitivityFit& g = *c.g_sensitivity;
+    const double unit = kDegPerRad * kStandardGravity;
+    Json x = Json::object();
+    std::vector<double> k, s;
+    for (int r = 0; r < 3; ++r)
+      for (int i = 0; i < 3; ++i) {
+        k.push_back(g.K(r, i) * unit);
+        s.push_back(g.K_sigma(r, i) * unit);
+      }
+    x["K_deg_s_per_g_row_major"] = Json(k);
+    x["K_sigma_deg_s_per_g"] = Json(s);
+    x["chunks"] = g.chunks;
+    x["chunk_bias_sigma_deg_s"] = Json(std::vector<double>{g.residual_sigma_rad_s[0] * kDegPerRad,
+                                                           g.residual_sigma_rad_s[1] * kDegPerRad,
+                                                           g.residual_sigma_rad_s[2] * kDegPerRad});
+    x["significant"] = g.significant;
+    j["gyro_g_sensitivity"] = x;
+  }
+}
+
+}  // namespace
+
 Json characterise_json(const Characterisation& c) {
   Json j = Json::object();
   j["file"] = c.source;
@@ -152,6 +189,7 @@ Json characterise_json(const Characterisation& c) {
     g["chi2_per_dof"] = f.chi2_per_dof;
     j["disagreement_in_motion"] = g;
   }
+  add_gyro_checks(j, c);
   Json d = Json::object();
   d["expected_frames"] = c.dropouts.expected_frames;
   d["seen_frames"] = c.dropouts.seen_frames;

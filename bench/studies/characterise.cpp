@@ -282,8 +282,19 @@ void fit_disagreement(Characterisation& c, const calib::GyroIntegral& gyro,
   if (f.gyro_white_density > rest_n + 2.0 * f.gyro_white_density_sigma) {
     supersede(c, "imu2.gyroscope_noise_density", "below the motion's (the disagreement's white gyro term)");
     c.imu2.gyroscope_noise_density = f.gyro_white_density;
+    // The gyro's own samples say whether that is its white noise: an error they do not show at
+    // the sampling rate decorrelates within seconds (white at the windows' scale, which is what
+    // the twin needs) but is not the sensor's noise floor.
+    const double bound = c.gyro_hf_bound_density;
+    const std::string what =
+        bound > 0 && f.gyro_white_density > bound + 2.0 * f.gyro_white_density_sigma
+            ? fmt::format("; more than the gyro's white noise, which its own samples in motion put at most {:.3g}x "
+                          "the rest's (second differences): an in-motion error that decorrelates within seconds",
+                          bound / rest_n)
+            : "";
     add(c, "imu2.gyroscope_noise_density", {f.gyro_white_density}, {f.gyro_white_density_sigma}, "rad/s/sqrt(Hz)", true,
-        fmt::format("in motion: the disagreement's white gyro term, {:.3g}x the rest's", f.gyro_white_density / rest_n));
+        fmt::format("in motion: the disagreement's white gyro term, {:.3g}x the rest's{}", f.gyro_white_density / rest_n,
+                    what));
   } else {
     add(c, "imu2.gyroscope_noise_density (in motion)", {f.gyro_white_density}, {f.gyro_white_density_sigma},
         "rad/s/sqrt(Hz)", false, "the disagreement's white gyro term: not above the rest's, which stays");
@@ -347,6 +358,56 @@ void fit_disagreement(Characterisation& c, const calib::GyroIntegral& gyro,
   }
 }
 
+// A gyro bias that follows the specific force (deg/s per g), reported with its sigmas: the IMU
+// model has no such term, so a significant one is a warning that the twin lacks it.
+void fit_g_sensitivity(Characterisation& c, const calib::GyroIntegral& gyro, std::span<const calib::OrientationIncrement> inc,
+                       std::span<const TimeNs> t, std::span<const Vec3> accel, const CharacteriseSettings& set) {
+  const Mat3 G = c.motion.map ? c.motion.map->G : set.q_MI2.toRotationMatrix();
+  try {
+    c.g_sensitivity = ch::fit_g_sensitivity(gyro, inc, t, accel, c.imu2.clock_offset_s, G);
+  } catch (const std::invalid_argument& x) {
+    add(c, "imu2.gyro.g_sensitivity_deg_s_per_g (in motion)", {}, {}, "deg/s/g", false,
+        std::string("not measured: ") + x.what());
+    return;
+  }
+  const ch::GSensitivityFit& g = *c.g_sensitivity;
+  const double unit = kDegPerRad * kStandardGravity;
+  std::vector<double> v, s;
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) {
+      v.push_back(g.K(r, k) * unit);
+      s.push_back(g.K_sigma(r, k) * unit);
+    }
+  const double largest = g.K.cwiseAbs().maxCoeff() * unit;
+  const double largest_z = (g.K.array().abs() / g.K_sigma.array()).maxCoeff();
+  add(c, "imu2.gyro.g_sensitivity_deg_s_per_g (in motion)", v, s, "deg/s/g", false,
+      fmt::format("K of bias = c + K f over {} chunks of 2.5 s (rows: gyro axes, columns: force axes; the force's spread "
+                  "{:.2f} / {:.2f} / {:.2f} m/s^2); the largest entry {:.1f} of its sigmas, {}; the IMU model has no "
+                  "such term",
+                  g.chunks, g.force_spread_m_s2[0], g.force_spread_m_s2[1], g.force_spread_m_s2[2], largest_z,
+                  g.significant ? "significant" : "none beyond 3.5"));
+  if (g.significant)
+    warn(c, fmt::format("the gyro's bias follows the specific force (g-sensitivity up to {:.3g} deg/s/g, beyond 3.5 "
+                        "sigma; on a fast-turning marker the centripetal force follows the rate, so an error of the "
+                        "rate looks the same): the simulator's IMU has no such term, so the twin lacks it",
+                        largest));
+}
+
+// The gyro's high-frequency noise at rest and during the movement, and the bound it sets on the
+// white density in motion (Characterisation::gyro_hf_bound_density).
+void fit_gyro_high_frequency(Characterisation& c, std::span<const TimeNs> t, std::span<const Vec3> gyro, TimeNs t0,
+                             TimeNs rest_end, std::span<const Span> movement) {
+  const std::vector<Span> rest{{t0, rest_end}};
+  std::vector<Span> moving;
+  for (const Span& s : movement)
+    if (s.second > rest_end) moving.emplace_back(std::max(s.first, rest_end), s.second);
+  c.gyro_hf_rest = ch::gyro_high_frequency_noise(t, gyro, rest);
+  if (!moving.empty()) c.gyro_hf_motion = ch::gyro_high_frequency_noise(t, gyro, moving);
+  if (c.gyro_hf_rest.triplets > 0 && c.gyro_hf_motion.triplets > 0 && c.gyro_hf_rest.density.mean() > 0)
+    c.gyro_hf_bound_density = c.imu2.gyroscope_noise_density *
+                              std::max(1.0, c.gyro_hf_motion.density.maxCoeff() / c.gyro_hf_rest.density.mean());
+}
+
 // Offset, mounting, gyro scale and the OTS noise's growth, from the motion after the rest.
 void fit_motion(Characterisation& c, const Recording& rec, const sensors::SampleStream& stream, TimeNs rest_end,
                 const CharacteriseSettings& set) {
@@ -392,11 +453,12 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
   }
   {
     std::vector<TimeNs> t;
-    std::vector<Vec3> w;
+    std::vector<Vec3> w, a;
     for (const ImuSample& x : stream.imu)
       if (x.imu == ImuId::I2) {
         t.push_back(x.t_ns);
         w.push_back(x.gyro_rad_s);
+        a.push_back(x.accel_m_s2);
       }
     std::vector<OtsSample> seen;
     for (const OtsSample& o : stream.ots)
@@ -413,6 +475,7 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
       const calib::GyroIntegral integral(t, w);
       c.offset_cost = ch::time_offset_cost(integral, inc, grid, ms.fit);
       fit_disagreement(c, integral, inc, set);
+      fit_g_sensitivity(c, integral, inc, t, a, set);
     }
   }
 
@@ -558,6 +621,7 @@ Characterisation characterise(const Recording& rec, const CharacteriseSettings& 
                           c.dropouts.mean_run_frames));
   }
 
+  fit_gyro_high_frequency(c, t, gyro, rec.t0_ns, rest_end, movement);
   fit_motion(c, rec, stream, rest_end, set);
   if (c.ots_growth && c.ots_growth->line.chi2_per_dof > 4)
     warn(c, fmt::format("the OTS noise's line sigma0 (1 + c |w|) fits its points poorly (chi-square per degree of "

@@ -100,6 +100,16 @@ struct Characterisation {
   std::optional<characterisation::OtsNoiseGrowth> ots_growth;
   std::optional<characterisation::DisagreementFit> disagreement;  // the gyro and the OTS in motion
   bool rest_rules_out_gyro_bias = false;  // its Gauss-Markov gyro term is more than the rest's Allan curve allows
+  // The gyro's white noise from its own samples (no OTS), over the rest and over the movement:
+  // in motion an upper bound of the sensor's (characterisation::gyro_high_frequency_noise).
+  characterisation::HighFrequencyNoise gyro_hf_rest, gyro_hf_motion;
+  // The white density the disagreement's gyro term may be the sensor's at most: the rest's Allan
+  // figure times the ratio of the motion's high-frequency figure (largest axis) to the rest's
+  // (mean); 0 when either is missing.
+  double gyro_hf_bound_density = 0.0;
+  // A bias that follows the specific force (fit_g_sensitivity over the visible motion); the IMU
+  // model has no such term, so it is reported, never written.
+  std::optional<characterisation::GSensitivityFit> g_sensitivity;
   std::vector<std::pair<double, double>> offset_cost;  // (offset [s], RMS residual [rad])
 
   // The fragment's values (the scenario structs; only the keys of `figures` that are written).

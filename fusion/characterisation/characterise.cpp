@@ -1,6 +1,7 @@
 #include "fusion/characterisation/characterise.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -231,6 +232,100 @@ DropoutEstimate estimate_dropouts(std::span<const TimeNs> t, std::span<const std
   e.sigma = p > 0 ? std::sqrt(p * (1 - p) * std::max(1.0, e.mean_run_frames) / e.expected_frames)
                   : 1.0 / e.expected_frames;
   return e;
+}
+
+HighFrequencyNoise gyro_high_frequency_noise(std::span<const TimeNs> t_ns, std::span<const Vec3> rate,
+                                             std::span<const std::pair<TimeNs, TimeNs>> spans) {
+  if (t_ns.size() != rate.size())
+    throw std::invalid_argument("gyro_high_frequency_noise: stamps and rates differ in length");
+  const auto inside = [&](TimeNs t) {
+    if (spans.empty()) return true;
+    return std::any_of(spans.begin(), spans.end(), [t](const auto& s) { return t >= s.first && t <= s.second; });
+  };
+  Vec3 sum_abs = Vec3::Zero();
+  double sum_dt = 0.0;
+  HighFrequencyNoise h;
+  for (std::size_t k = 1; k + 1 < t_ns.size(); ++k) {
+    const double h0 = ns_to_s(t_ns[k] - t_ns[k - 1]), h1 = ns_to_s(t_ns[k + 1] - t_ns[k]);
+    if (!(h0 > 0.0) || !(h1 > 0.0) || std::abs(h1 - h0) > 0.1 * std::min(h0, h1)) continue;
+    if (!inside(t_ns[k - 1]) || !inside(t_ns[k + 1])) continue;
+    sum_abs += (rate[k + 1] - 2.0 * rate[k] + rate[k - 1]).cwiseAbs();
+    sum_dt += 0.5 * (h0 + h1);
+    ++h.triplets;
+  }
+  if (h.triplets < 100) return HighFrequencyNoise{};
+  const double n = static_cast<double>(h.triplets);
+  // sigma = E|d| / (sqrt(2 / pi) sqrt(6)); density = sigma sqrt(mean dt).
+  h.density = sum_abs / n / (std::sqrt(2.0 / 3.14159265358979323846) * std::sqrt(6.0)) * std::sqrt(sum_dt / n);
+  return h;
+}
+
+GSensitivityFit fit_g_sensitivity(const calib::GyroIntegral& gyro, std::span<const calib::OrientationIncrement> inc,
+                                  std::span<const TimeNs> accel_t_ns, std::span<const Vec3> accel, double offset_s,
+                                  const Mat3& G, double chunk_s) {
+  if (accel_t_ns.size() != accel.size()) throw std::invalid_argument("fit_g_sensitivity: stamps and samples differ in length");
+  const TimeNs d = s_to_ns(offset_s), chunk = s_to_ns(chunk_s);
+  const Mat3 Ginv = G.inverse();
+  // The chunks' biases and mean specific forces.
+  std::vector<Vec3> b, f;
+  std::size_t i = 0;
+  while (i < inc.size()) {
+    const TimeNs end = inc[i].t0_ns + chunk;
+    Vec3 num = Vec3::Zero();
+    double den = 0.0;
+    const TimeNs from = inc[i].t0_ns;
+    TimeNs to = from;
+    for (; i < inc.size() && inc[i].t1_ns <= end; ++i) {
+      Vec3 g;
+      if (!gyro.integral(inc[i].t0_ns + d, inc[i].t1_ns + d, g)) continue;
+      const double dt = ns_to_s(inc[i].t1_ns - inc[i].t0_ns);
+      num += dt * (g - Ginv * inc[i].dtheta_M);
+      den += dt * dt;
+      to = inc[i].t1_ns;
+    }
+    if (i < inc.size() && inc[i].t1_ns > end && to == from) ++i;  // an increment longer than a chunk
+    if (!(den > 0.0) || ns_to_s(to - from) < 0.5 * chunk_s) continue;
+    const auto lo = std::lower_bound(accel_t_ns.begin(), accel_t_ns.end(), from + d);
+    const auto hi = std::upper_bound(accel_t_ns.begin(), accel_t_ns.end(), to + d);
+    if (hi - lo < 2) continue;
+    Vec3 mean = Vec3::Zero();
+    for (auto k = lo; k != hi; ++k) mean += accel[static_cast<std::size_t>(k - accel_t_ns.begin())];
+    b.push_back(num / den);
+    f.push_back(mean / static_cast<double>(hi - lo));
+  }
+  GSensitivityFit out;
+  out.chunks = b.size();
+  if (b.size() < 12)
+    throw std::invalid_argument("the g-sensitivity needs 12 chunks of " + std::to_string(chunk_s) + " s of motion, got " +
+                                std::to_string(b.size()));
+  const double n = static_cast<double>(b.size());
+  Vec3 fm = Vec3::Zero();
+  for (const Vec3& x : f) fm += x;
+  fm /= n;
+  Mat3 S = Mat3::Zero();  // scatter of the centred forces
+  for (const Vec3& x : f) S += (x - fm) * (x - fm).transpose();
+  out.force_spread_m_s2 = (S.diagonal() / (n - 1.0)).cwiseSqrt();
+  // Each axis of the force must vary (here 0.01 m/s^2, about 1 mg) for K's column to be seen;
+  // the centred problem b - mean(b) = K (f - mean(f)) then has the normal matrix S.
+  const Eigen::FullPivLU<Mat3> lu(S);
+  if (!(out.force_spread_m_s2.minCoeff() > 0.01) || !lu.isInvertible())
+    throw std::invalid_argument("the specific force hardly changes over the motion: the g-sensitivity is not observable");
+  const Mat3 Sinv = lu.inverse();
+  Vec3 bm = Vec3::Zero();
+  for (const Vec3& x : b) bm += x;
+  bm /= n;
+  Mat3 Sfb = Mat3::Zero();  // sum (f - fm) (b - bm)^T
+  for (std::size_t j = 0; j < b.size(); ++j) Sfb += (f[j] - fm) * (b[j] - bm).transpose();
+  out.K = (Sinv * Sfb).transpose();
+  Vec3 rss = Vec3::Zero();
+  for (std::size_t j = 0; j < b.size(); ++j) rss += (b[j] - bm - out.K * (f[j] - fm)).cwiseAbs2();
+  out.residual_sigma_rad_s = (rss / (n - 4.0)).cwiseSqrt();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      out.K_sigma(r, c) = out.residual_sigma_rad_s[r] * std::sqrt(Sinv(c, c));
+      if (std::abs(out.K(r, c)) > 3.5 * out.K_sigma(r, c)) out.significant = true;
+    }
+  return out;
 }
 
 }  // namespace otsimu::characterisation

@@ -9,6 +9,8 @@
 //   time_offset_cost         the motion calibration's residual against the trial IMU-OTS offset
 //   stream_rate              a stream's frame rate from its stamps (missing frames allowed)
 //   estimate_dropouts        the fraction of a stream's frames missing during movement
+//   gyro_high_frequency_noise  the gyro's white noise from its own samples (no OTS), in any span
+//   fit_g_sensitivity        a gyro bias that follows the specific force (deg/s per g), in motion
 #include <cstddef>
 #include <span>
 #include <utility>
@@ -101,5 +103,42 @@ struct DropoutEstimate {
 };
 DropoutEstimate estimate_dropouts(std::span<const TimeNs> t_ns, std::span<const std::pair<TimeNs, TimeNs>> spans,
                                   double rate_hz);
+
+// The gyro's white noise density per axis from its own samples, without the OTS: the second
+// differences d_k = w_(k+1) - 2 w_k + w_(k-1) of a white sequence of per-sample sigma have the
+// variance 6 sigma^2, and density = sigma sqrt(dt). Taken from the mean |d_k| (E|x| = sigma
+// sqrt(2 / pi) for a normal x: steadier on a quantised gyro than the median) over the triplets
+// inside `spans` (all of them when empty) whose two spacings are equal within 10 % (gaps left out).
+// A smooth motion adds little at the sampling rate (a rate changing by a in a period adds a
+// second difference of about a'' dt^2), so in motion the figure bounds the sensor's white noise
+// from above; an error the disagreement of gyro and OTS shows at seconds but this does not is
+// not the gyro's white noise. A gyro that low-passes its output gives less than its white
+// density (compare the rest's figure with its Allan deviation's). Zero with fewer than 100 triplets.
+struct HighFrequencyNoise {
+  Vec3 density = Vec3::Zero();  // [rad/s/sqrt(Hz)]
+  std::size_t triplets = 0;
+};
+HighFrequencyNoise gyro_high_frequency_noise(std::span<const TimeNs> t_ns, std::span<const Vec3> rate,
+                                             std::span<const std::pair<TimeNs, TimeNs>> spans = {});
+
+// A gyro bias that follows the specific force f (a MEMS gyro's g-sensitivity, b = c + K f), from the
+// motion cut into chunks of chunk_s. Each chunk's bias, with the gyro map G fixed (y = G (g - b dt)
+// for an increment's OTS rotation y and gyro integral g over dt on the IMU clock, offset_s applied):
+//   b_j = sum dt (g - G^-1 y) / sum dt^2  over its increments,
+// against the chunk's mean specific force f_j (IMU2 axes, the accelerometer's samples inside it):
+// b_j = c + K f_j + e_j by least squares per gyro axis; the scatter of e_j gives the sigmas (n - 4
+// degrees of freedom). `significant`: an entry of K beyond 3.5 of its sigmas (about 1 % over the
+// nine for independent chunk errors). Throws std::invalid_argument with fewer than 12 chunks or a
+// specific force that does not vary enough to separate K from c.
+struct GSensitivityFit {
+  Mat3 K = Mat3::Zero(), K_sigma = Mat3::Zero();  // [rad/s per m/s^2]; row: gyro axis, column: force axis
+  Vec3 residual_sigma_rad_s = Vec3::Zero();       // of a chunk's bias about the fit, per axis
+  Vec3 force_spread_m_s2 = Vec3::Zero();          // sd of the chunks' mean specific force, per axis
+  std::size_t chunks = 0;
+  bool significant = false;
+};
+GSensitivityFit fit_g_sensitivity(const calib::GyroIntegral& gyro, std::span<const calib::OrientationIncrement> increments,
+                                  std::span<const TimeNs> accel_t_ns, std::span<const Vec3> accel, double offset_s,
+                                  const Mat3& G, double chunk_s = 2.5);
 
 }  // namespace otsimu::characterisation

@@ -145,6 +145,16 @@ TEST_CASE("characterise recovers a simulated rig's noise densities, offset, moun
     CHECK(c.imu2.gyroscope_noise_density == Approx(k.gyro_density).epsilon(0.10));
     CHECK(c.imu2.accelerometer_noise_density == Approx(k.accel_density).epsilon(0.10));
     CHECK(figure(c, "imu2.gyroscope_noise_density").sigma[0] < 0.05 * k.gyro_density);
+    // The gyro's own high-frequency noise: the density at rest within 10 % per axis; in a motion
+    // that adds little at 200 Hz, a bound near it, so a white gyro term is never called more than
+    // the sensor's noise.
+    for (int i = 0; i < 3; ++i) CHECK(c.gyro_hf_rest.density[i] == Approx(k.gyro_density).epsilon(0.10));
+    CHECK(c.gyro_hf_bound_density >= 0.9 * k.gyro_density);
+    CHECK(c.gyro_hf_bound_density <= 1.3 * k.gyro_density);
+    // The simulated gyro has no g-sensitivity, and the fit sees none (the force turns with the marker).
+    REQUIRE(c.g_sensitivity);
+    CHECK_FALSE(c.g_sensitivity->significant);
+    CHECK(c.g_sensitivity->K_sigma.maxCoeff() * kDegPerRad * kStandardGravity < 0.05);
     // 1e-6 rad/s^2/sqrt(Hz) of random walk is not seen in 60 s: left out, with a warning.
     CHECK_FALSE(figure(c, "imu2.gyroscope_random_walk").written);
     // The time offset within 1 ms, and its sigma says so.

@@ -5,6 +5,7 @@
 # not written: imu2.gyro.bias_instability_deg_s = 0.004283: not seen in 45.5 s of rest (the Allan curve falls to its end); the scenario's default stays
 # not written: imu2.accelerometer_random_walk = 0.0005811: not resolved in 45.5 s of rest (below about 0.000861 m/s^3/sqrt(Hz)); the scenario's default stays
 # not written: imu2.gyro.bias_instability_deg_s (in motion) = 0: not resolved in motion (tau 0 s, 1 sigma range 0..0 s)
+# not written: imu2.gyro.g_sensitivity_deg_s_per_g (in motion) = [0.07032, 0.09009, 0.01589, -0.0131, 0.08808, 0.01438, -0.06192, 0.0003334, 0.03023]: K of bias = c + K f over 63 chunks of 2.5 s (rows: gyro axes, columns: force axes; the force's spread 2.18 / 2.12 / 5.44 m/s^2); the largest entry 2.3 of its sigmas, none beyond 3.5; the IMU model has no such term
 # OTS spread at rest: 0.01886 deg per axis over 693 frames (the pose model's sigma is the motion fit's)
 # accelerometer bias along gravity at rest: 0.04425 +- 0.00046 m/s^2 (one pose: the other axes unseen)
 imu2:

@@ -6,11 +6,12 @@
 # not written: imu2.accelerometer_random_walk = 0.001097: not resolved in 29.8 s of rest (below about 0.0016 m/s^3/sqrt(Hz)); the scenario's default stays
 # not written: imu2.gyro.bias_step_deg_s = [0.009315, 0.1008, -0.06567]: the bias in motion less the rest's: chi-square 8.0 over 3 axes, within the 99 % point of none (1 sigma [0.0198, 0.0686, 0.0276] deg/s)
 # not written: imu2.gyro.bias_instability_deg_s (in motion) = 0: not resolved in motion (tau 0 s, 1 sigma range 0..0 s)
+# not written: imu2.gyro.g_sensitivity_deg_s_per_g (in motion) = [-0.9486, -0.04867, 0.1737, 1.025, -1.262, 1.153, 0.5065, 0.112, 0.3752]: K of bias = c + K f over 64 chunks of 2.5 s (rows: gyro axes, columns: force axes; the force's spread 1.61 / 1.61 / 2.56 m/s^2); the largest entry 4.1 of its sigmas, significant; the IMU model has no such term
 # OTS spread at rest: 0.03059 deg per axis over 589 frames (the pose model's sigma is the motion fit's)
 # accelerometer bias along gravity at rest: 0.01699 +- 0.00059 m/s^2 (one pose: the other axes unseen)
 imu2:
   rate_hz: 250   # +- 1.471e-15 Hz (1 sigma); the recording's 285.714 Hz is not a whole number of the simulator's 1 ms truth steps: written as the nearest rate it samples, 250 Hz
-  gyroscope_noise_density: 0.00253485   # +- 0.0002366 rad/s/sqrt(Hz) (1 sigma); in motion: the disagreement's white gyro term, 25.6x the rest's
+  gyroscope_noise_density: 0.00253485   # +- 0.0002366 rad/s/sqrt(Hz) (1 sigma); in motion: the disagreement's white gyro term, 25.6x the rest's; more than the gyro's white noise, which its own samples in motion put at most 13.1x the rest's (second differences): an in-motion error that decorrelates within seconds
   accelerometer_noise_density: 0.00319823   # +- 9.664e-06 m/s^2/sqrt(Hz) (1 sigma); RMS of the three axes
   clock_offset_ms: 2.4026   # +- 0.01553 ms (1 sigma); IMU stamp = OTS stamp + offset; a reading averages the interval ending at its stamp
   gyro:

@@ -5,11 +5,12 @@
 # not written: imu2.gyro.bias_instability_deg_s = 0.006152: not seen in 24.3 s of rest (the Allan curve falls to its end); the scenario's default stays
 # not written: imu2.accelerometer_random_walk = 0.0007944: not resolved in 24.3 s of rest (below about 0.00169 m/s^3/sqrt(Hz)); the scenario's default stays
 # not written: imu2.gyro.bias_instability_deg_s (in motion) = 0: not resolved in motion (tau 0 s, 1 sigma range 0..0 s)
+# not written: imu2.gyro.g_sensitivity_deg_s_per_g (in motion) = [0.23, 0.13, -0.3444, -0.1423, -0.1514, -0.3018, -0.03193, -0.1156, 0.3479]: K of bias = c + K f over 66 chunks of 2.5 s (rows: gyro axes, columns: force axes; the force's spread 0.37 / 0.28 / 0.15 m/s^2); the largest entry 1.1 of its sigmas, none beyond 3.5; the IMU model has no such term
 # OTS spread at rest: 0.04621 deg per axis over 386 frames (the pose model's sigma is the motion fit's)
 # accelerometer bias along gravity at rest: 0.01623 +- 0.00065 m/s^2 (one pose: the other axes unseen)
 imu2:
   rate_hz: 250   # +- 5.814e-16 Hz (1 sigma); the recording's 285.714 Hz is not a whole number of the simulator's 1 ms truth steps: written as the nearest rate it samples, 250 Hz
-  gyroscope_noise_density: 0.00109527   # +- 0.0002363 rad/s/sqrt(Hz) (1 sigma); in motion: the disagreement's white gyro term, 11.2x the rest's
+  gyroscope_noise_density: 0.00109527   # +- 0.0002363 rad/s/sqrt(Hz) (1 sigma); in motion: the disagreement's white gyro term, 11.2x the rest's; more than the gyro's white noise, which its own samples in motion put at most 4.63x the rest's (second differences): an in-motion error that decorrelates within seconds
   accelerometer_noise_density: 0.00318312   # +- 1.454e-05 m/s^2/sqrt(Hz) (1 sigma); RMS of the three axes
   clock_offset_ms: 2.39349   # +- 0.07404 ms (1 sigma); IMU stamp = OTS stamp + offset; a reading averages the interval ending at its stamp
   gyro:

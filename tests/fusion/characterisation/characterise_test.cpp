@@ -111,3 +111,134 @@ TEST_CASE("allan_fit_uncertainty gives a small sigma for N on white noise and bo
   CHECK_FALSE(u.random_walk_resolved);
   CHECK(u.random_walk_sigma > 0);
 }
+
+namespace {
+// A gyro at `rate_hz` turning as a hand does (up to 2 rad/s at 0.15 to 1 Hz), with white noise of
+// `density`, a slow bias wander and, when `quantum` > 0, quantised output.
+void hand_gyro(double rate_hz, double seconds, double density, double quantum, std::vector<TimeNs>& t,
+               std::vector<Vec3>& w, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const double dt = 1.0 / rate_hz, sigma = density / std::sqrt(dt);
+  Vec3 bias(0.01, -0.02, 0.005);
+  for (int k = 0; k * dt < seconds; ++k) {
+    const double s = k * dt;
+    bias += Vec3(n01(rng), n01(rng), n01(rng)) * (1e-4 * std::sqrt(dt));
+    Vec3 x = Vec3(2.0 * std::sin(2.0 * s), 1.5 * std::sin(0.9 * s + 1.0), 0.8 * std::sin(6.0 * s)) + bias +
+             Vec3(n01(rng), n01(rng), n01(rng)) * sigma;
+    if (quantum > 0) x = (x / quantum).array().round().matrix() * quantum;
+    t.push_back(s_to_ns(s));
+    w.push_back(x);
+  }
+}
+}  // namespace
+
+TEST_CASE("gyro_high_frequency_noise reads the white density through a hand's motion", "[characterise]") {
+  std::vector<TimeNs> t;
+  std::vector<Vec3> w;
+  const double N = 1e-4;
+  SECTION("plain") {
+    hand_gyro(285.714, 60.0, N, 0.0, t, w, 7);
+    const HighFrequencyNoise h = gyro_high_frequency_noise(t, w);
+    for (int i = 0; i < 3; ++i) CHECK(h.density[i] == Approx(N).epsilon(0.10));
+  }
+  SECTION("quantised to about one per-sample sigma, as BROAD's gyro") {
+    hand_gyro(285.714, 60.0, N, N * std::sqrt(285.714), t, w, 8);
+    const HighFrequencyNoise h = gyro_high_frequency_noise(t, w);
+    for (int i = 0; i < 3; ++i) CHECK(h.density[i] == Approx(N).epsilon(0.10));
+  }
+  SECTION("ten times the noise reads ten times the density") {
+    hand_gyro(100.0, 60.0, 10 * N, 0.0, t, w, 9);
+    const HighFrequencyNoise h = gyro_high_frequency_noise(t, w);
+    for (int i = 0; i < 3; ++i) CHECK(h.density[i] == Approx(10 * N).epsilon(0.10));
+  }
+  SECTION("only inside the spans, across a gap") {
+    hand_gyro(200.0, 60.0, N, 0.0, t, w, 10);
+    // Ten times the noise outside [10 s, 40 s], and a dropped stretch inside it.
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    for (std::size_t k = 0; k < t.size(); ++k)
+      if (t[k] < s_to_ns(10.0) || t[k] > s_to_ns(40.0))
+        w[k] += Vec3(n01(rng), n01(rng), n01(rng)) * (9 * N / std::sqrt(0.005));
+    t.erase(t.begin() + 4000, t.begin() + 4100);
+    w.erase(w.begin() + 4000, w.begin() + 4100);
+    const std::vector<std::pair<TimeNs, TimeNs>> spans{{s_to_ns(10.0), s_to_ns(40.0)}};
+    const HighFrequencyNoise h = gyro_high_frequency_noise(t, w, spans);
+    CHECK(h.triplets > 5000);
+    for (int i = 0; i < 3; ++i) CHECK(h.density[i] == Approx(N).epsilon(0.10));
+  }
+  SECTION("too few samples give zero") {
+    hand_gyro(100.0, 0.5, N, 0.0, t, w, 12);
+    CHECK(gyro_high_frequency_noise(t, w).triplets == 0);
+  }
+}
+
+namespace {
+// A hand-held marker tilting through +-40 deg (so gravity turns in the gyro's axes) with a gyro
+// whose bias follows the specific force by K, white gyro noise, and 20 Hz OTS frames of 0.03 deg
+// noise (`turning` 0: a still marker). Returns the fit over `seconds` (identity gyro map, no offset).
+GSensitivityFit g_sensitivity_of(const Mat3& K, double seconds, std::uint64_t seed, double turning = 1.0) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const double dt = 1.0 / 200.0, N = 1.5e-4, ots_sigma = 0.03 * kRadPerDeg;
+  const Vec3 bias(0.004, -0.002, 0.003);
+  std::vector<TimeNs> t;
+  std::vector<Vec3> w, a;
+  std::vector<OtsSample> frames;
+  Quat q = Quat::Identity();
+  for (int k = 0; k * dt <= seconds; ++k) {
+    const double s = k * dt;
+    Vec3 omega(0.7 * std::sin(0.31 * s) + 0.3 * std::sin(1.7 * s), 0.6 * std::sin(0.23 * s + 1.0) + 0.3 * std::sin(2.1 * s),
+                     0.5 * std::sin(0.41 * s + 2.0));
+    omega *= turning;
+    if (k > 0) q = (q * so3::exp_quat(omega * dt)).normalized();
+    const Vec3 f = q.conjugate() * Vec3(0, 0, kStandardGravity);  // still centre: f = -g in the body
+    t.push_back(s_to_ns(s));
+    a.push_back(f);
+    w.push_back(omega + bias + K * f + Vec3(n01(rng), n01(rng), n01(rng)) * (N / std::sqrt(dt)));
+    if (k % 10 == 0) {
+      OtsSample o;
+      o.t_ns = s_to_ns(s);
+      o.visible = true;
+      o.q_OM = (q * so3::exp_quat(Vec3(n01(rng), n01(rng), n01(rng)) * ots_sigma)).normalized();
+      frames.push_back(o);
+    }
+  }
+  const calib::GyroIntegral gyro(t, w);
+  const auto inc = calib::orientation_increments(frames, s_to_ns(0.075));
+  return fit_g_sensitivity(gyro, inc, t, a, 0.0, Mat3::Identity());
+}
+}  // namespace
+
+TEST_CASE("fit_g_sensitivity recovers a gyro bias that follows the specific force", "[characterise]") {
+  const double per_g = kRadPerDeg / kStandardGravity;  // 1 deg/s per g in rad/s per m/s^2
+  SECTION("0.1 deg/s/g on the diagonal and 0.05 across, within 3 sigma and 20 %") {
+    Mat3 K;
+    K << 0.10, 0.05, 0.0, 0.0, 0.10, -0.05, 0.05, 0.0, 0.10;
+    K *= per_g;
+    const GSensitivityFit g = g_sensitivity_of(K, 240.0, 21);
+    INFO("K [deg/s/g]\n" << g.K / per_g << "\nsigma\n" << g.K_sigma / per_g);
+    CHECK(g.chunks >= 90u);
+    CHECK(g.significant);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        CHECK(std::abs(g.K(r, c) - K(r, c)) < 3.0 * g.K_sigma(r, c));
+        CHECK(std::abs(g.K(r, c) - K(r, c)) < 0.02 * per_g);
+      }
+  }
+  SECTION("none: not significant in most of ten draws, and the sigmas hold") {
+    int significant = 0;
+    double z2 = 0;
+    for (std::uint64_t seed = 30; seed < 40; ++seed) {
+      const GSensitivityFit g = g_sensitivity_of(Mat3::Zero(), 120.0, seed);
+      significant += g.significant ? 1 : 0;
+      z2 += (g.K.array() / g.K_sigma.array()).square().sum() / 9.0;
+    }
+    CHECK(significant <= 2);
+    CHECK(z2 / 10 < 1.6);
+  }
+  SECTION("a still marker (the force does not vary) and a short motion are errors") {
+    CHECK_THROWS_AS(g_sensitivity_of(Mat3::Zero(), 120.0, 5, 0.0), std::invalid_argument);
+    CHECK_THROWS_AS(g_sensitivity_of(Mat3::Zero(), 10.0, 5), std::invalid_argument);
+  }
+}
