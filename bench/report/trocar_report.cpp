@@ -79,15 +79,17 @@ Json trocar_summary(const TrocarStudy& st, const std::string& source, const Json
   Json methods = Json::object();
   for (int m = 0; m < kTrocarMethods; ++m) methods[kTrocarMethodNames[m]] = method_summary(st, m);
   j["methods"] = methods;
-  std::vector<double> port, port_sigma, depth;
+  std::vector<double> port, port_sigma, port_nees, depth;
   for (const TrocarRun& r : st.runs) {
     port.push_back(r.port_err_m * 1e3);
     port_sigma.push_back(r.port_sigma_m * 1e3);
+    port_nees.push_back(r.port_nees);
     depth.push_back(r.depth_change_m * 1e3);
   }
   j["port_error_rms_mm"] = num(rms(port));
   j["port_error_max_mm"] = num(port.empty() ? kNaN : *std::max_element(port.begin(), port.end()));
   j["port_predicted_sigma_mm"] = num(rms(port_sigma));
+  j["port_nees"] = num(mean(port_nees));
   j["depth_change_over_window_mm"] = num(mean(depth));
   const Json& c = methods["constrained"];
   Json t = Json::object();
@@ -125,9 +127,9 @@ std::string trocar_table(const Json& s) {
   if (c.contains("nees_band_95"))
     os << fmt::format("NEES band (95 %, mean of {} chi2(3)): [{:.2f}, {:.2f}]\n", s["runs"].get<int>(),
                       c["nees_band_95"][0].get<double>(), c["nees_band_95"][1].get<double>());
-  os << fmt::format("port after the visible phase: error RMS {} mm (max {} mm), predicted 1 sigma {} mm\n",
+  os << fmt::format("port when the marker is first hidden: error RMS {} mm (max {} mm), predicted 1 sigma {} mm, NEES {}\n",
                     f(s["port_error_rms_mm"], "{:.3f}"), f(s["port_error_max_mm"], "{:.3f}"),
-                    f(s["port_predicted_sigma_mm"], "{:.3f}"));
+                    f(s["port_predicted_sigma_mm"], "{:.3f}"), f(s["port_nees"], "{:.2f}"));
   os << fmt::format("depth change over the window (what depth_frozen misses): {} mm mean\n",
                     f(s["depth_change_over_window_mm"], "{:.1f}"));
   const Json& t = s["targets"];

@@ -67,7 +67,9 @@ EskfPositionOptions trocar_filter_options(const TrocarScenario& s, const sensors
   c.interval_s = s.filter.interval_s;
   c.model_sigma_m = s.filter.model_sigma_mm * 1e-3;
   const double amp = s.scene.breathing_amplitude_mm * 1e-3;
-  c.port_motion_sigma_m = s.filter.port_motion_sigma_mm >= 0 ? s.filter.port_motion_sigma_mm * 1e-3 : amp / std::sqrt(2.0);
+  const double derived_sigma = s.filter.port_motion_periodic ? 0.0 : amp / std::sqrt(2.0);
+  c.port_motion_sigma_m = s.filter.port_motion_sigma_mm >= 0 ? s.filter.port_motion_sigma_mm * 1e-3 : derived_sigma;
+  if (s.filter.port_motion_periodic && amp > 0) c.port_motion_period_s = s.scene.breathing_period_s;
   if (s.filter.port_motion_along_breathing) c.port_motion_dir_O = s.scene.breathing_dir.normalized();
   c.port_motion_tau_s = s.filter.port_motion_tau_s > 0 ? s.filter.port_motion_tau_s : s.scene.breathing_period_s / (2.0 * kPi);
   return o;
@@ -173,9 +175,19 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
         if (imu.imu == ImuId::I2 && imu.t_ns > t_occ && imu.t_ns <= t_end) record(imu);
       },
       [&](const OtsSample& ots) {
+        const bool port_was_set = con.position_estimate().port_set;
         con.update(ots);
         dint.update(ots);
         eskf.update(ots);
+        if (!port_was_set && con.position_estimate().port_set) {
+          // The constrained filter's port when it is set (the first hidden frame), against the
+          // true port at the filter's time (it moves when the patient breathes).
+          const PositionEstimate pe = con.position_estimate();
+          const Vec3 e = pe.port_O - sensors::mis_state(scene, ns_to_s(con.estimate().t_ns)).port_O;
+          out.port_err_m = e.norm();
+          out.port_sigma_m = std::sqrt(pe.cov_port.trace());
+          out.port_nees = tip_nees(e, pe.cov_port);
+        }
         if (ots.visible) {
           const Quat q = ots.q_OM.normalized();
           port.add_line(ots.p_OM_O + q * t_M, q * u_M);
@@ -188,8 +200,6 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
           depth_last = (last_visible.p_OM_O + q * t_M - c_frozen).dot(q * u_M);
           t_frozen = last_visible.t_ns;
           frozen = true;
-          out.port_err_m = (c_frozen - scene.port_O).norm();
-          out.port_sigma_m = std::sqrt(port.covariance().trace());
         }
       });
   const TruthSample& tr_end = truth.samples[static_cast<std::size_t>(

@@ -67,6 +67,10 @@ struct TrocarFilterSpec {
   // The port's motion along the scene's breathing_dir only (the body's normal taken as known);
   // false: isotropic.
   bool port_motion_along_breathing = false;
+  // The port follows a sine at the scene's breathing period, fitted to the lines while visible
+  // (PortConstraintOptions::port_motion_period_s); port_motion_sigma_mm is then what the sine
+  // leaves (< 0: 0, the simulated breath is a pure sine).
+  bool port_motion_periodic = false;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -76,6 +80,7 @@ struct TrocarFilterSpec {
     a->Visit(OTSIMU_NVP(port_motion_tau_s).in(Range::at_least(-1)));
     a->Visit(OTSIMU_NVP(initial_accel_bias_sigma_m_s2).in(Range::positive()));
     a->Visit(OTSIMU_NVP(port_motion_along_breathing));
+    a->Visit(OTSIMU_NVP(port_motion_periodic));
   }
 };
 
@@ -125,8 +130,11 @@ struct TrocarTrace {
 struct TrocarRun {
   std::uint64_t run = 0;
   TrocarTrace methods[kTrocarMethods];
-  double port_err_m = 0.0;        // |port estimate - mean port| after the visible phase
-  double port_sigma_m = 0.0;      // sqrt(trace) of its covariance
+  // The constrained filter's port when set (the first hidden frame) against the true port then,
+  // the sqrt(trace) of its covariance and its NEES (3 dof).
+  double port_err_m = 0.0;
+  double port_sigma_m = 0.0;
+  double port_nees = 0.0;
   double depth_change_m = 0.0;    // |depth(end) - depth(last visible)|: what depth_frozen misses
 };
 

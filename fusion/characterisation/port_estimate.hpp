@@ -14,6 +14,8 @@
 // for the tip offset; here the shaft line in the marker frame is known, so only the port is fitted.
 #include <cstdint>
 
+#include <Eigen/Core>
+
 #include "fusion/types.hpp"
 
 namespace otsimu::characterisation {
@@ -50,6 +52,52 @@ class PortEstimate {
   Vec3 b_ = Vec3::Zero();
   Vec3 origin_ = Vec3::Zero();  // the first line's point: A, b and c are about it
   double c_ = 0.0;  // sum_i q_i^T (I - d_i d_i^T) q_i (q_i = p_i - origin), for the residual
+  std::int64_t count_ = 0;
+};
+
+// The breathing port: the same least squares with the port moving periodically at a known angular
+// frequency w (the patient's breathing),
+//   c(t) = c0 + a_s sin(w tau) + a_c cos(w tau),   tau = t - t_first (the first line's time),
+// nine unknowns x = (c0, a_s, a_c). A line at t adds J^T P J and J^T P q to the normal equations
+// A x = b, J = [I, sin(w tau) I, cos(w tau) I], P the projector across the line, q its point
+// (about the first line's point, as above). Telling the port's motion from its position needs the
+// lines to spread in direction at every phase of the cycle: the instrument pivoting over more than
+// a period. The covariance is s^2 A^-1 with s^2 the larger of sigma_perp^2 and the residual
+// variance J_min / (2N - 9).
+class PeriodicPortEstimate {
+ public:
+  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  using Mat9 = Eigen::Matrix<double, 9, 9>;
+
+  PeriodicPortEstimate(double omega_rad_s = 1.0, double sigma_perp_m = 0.3e-3, double min_condition = 1e-3);
+
+  void add_line(double t_s, const Vec3& p_O, const Vec3& d_O);
+  void reset();
+
+  std::int64_t count() const { return count_; }
+  // lambda_min(A) / lambda_max(A) of the 9 x 9 normal matrix (0 before 9 unknowns are seen).
+  double condition() const;
+  bool ok() const { return count_ >= 5 && condition() >= min_condition_; }
+  // The port, its velocity and the covariance of its error at time t [m, m/s, m^2].
+  Vec3 port(double t_s) const;
+  Vec3 velocity(double t_s) const;
+  Mat3 covariance(double t_s) const;
+  double rms_residual_m() const;  // RMS perpendicular distance of the lines from c(t)
+  // (c0, a_s, a_c) in O and their covariance; the phase w (t - t_first) of a time.
+  Vec9 parameters() const;
+  Mat9 parameter_covariance() const;
+  double phase(double t_s) const { return omega_ * (t_s - t_first_); }
+
+ private:
+  Eigen::Matrix<double, 3, 9> basis(double t_s) const;
+  Vec9 solution() const;  // x (about origin_)
+
+  double omega_, sigma_perp_, min_condition_;
+  Mat9 A_ = Mat9::Zero();
+  Vec9 b_ = Vec9::Zero();
+  double c_ = 0.0;
+  Vec3 origin_ = Vec3::Zero();
+  double t_first_ = 0.0;
   std::int64_t count_ = 0;
 };
 

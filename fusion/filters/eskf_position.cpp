@@ -13,7 +13,7 @@
 namespace otsimu {
 namespace {
 
-constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12, kC = 15, kEa = 18, kEg = 27;
+constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12, kC = 15, kEa = 18, kEg = 27, kAs = 36, kAc = 39;
 
 // d(-E y)/d vec(E) (row-major vec): row i holds -y in columns 3i..3i+2.
 Eigen::Matrix<double, 3, 9> intrinsics_jacobian(const Vec3& y) {
@@ -55,6 +55,8 @@ EskfPositionFilter::Setup EskfPositionFilter::make_setup(const FilterConfig& con
   require(c.model_sigma_m > 0 && std::isfinite(c.model_sigma_m), "constraint.model_sigma_m must be > 0");
   require(c.port_motion_sigma_m >= 0 && c.port_motion_tau_s > 0, "constraint.port_motion_* out of range");
   require(c.min_condition > 0 && c.min_condition < 1, "constraint.min_condition must be in (0, 1)");
+  require(c.port_motion_period_s >= 0 && std::isfinite(c.port_motion_period_s),
+          "constraint.port_motion_period_s must be >= 0");
   s.opt = o;
   s.opt.gravity_dir_O.normalize();
   s.R_OI1 = calib.q_OI1.normalized().toRotationMatrix();
@@ -85,6 +87,9 @@ EskfPositionFilter::EskfPositionFilter(const FilterConfig& config, const EskfPos
 void EskfPositionFilter::reset() {
   run_ = Run{};
   run_.port_ls = characterisation::PortEstimate(setup_.line_sigma, setup_.opt.constraint.min_condition);
+  const double period = setup_.opt.constraint.port_motion_period_s;
+  run_.port_periodic = characterisation::PeriodicPortEstimate(period > 0 ? 2.0 * kPi / period : 1.0, setup_.line_sigma,
+                                                              setup_.opt.constraint.min_condition);
 }
 
 Vec3 EskfPositionFilter::gravity_O() const {
@@ -192,6 +197,10 @@ bool EskfPositionFilter::kalman_update(const Eigen::Matrix<double, M, 1>& r, con
   x.v += dx.template segment<3>(kV);
   x.ba += dx.template segment<3>(kBa);
   if (run_.port_set) x.c += dx.template segment<3>(kC);
+  if (run_.port_follows_periodic) {
+    x.as += dx.template segment<3>(kAs);
+    x.ac += dx.template segment<3>(kAc);
+  }
   add_vec(x.Ea, dx.template segment<9>(kEa));
   add_vec(x.Eg, dx.template segment<9>(kEg));
   const Vec3 h = 0.5 * dth;
@@ -224,12 +233,42 @@ EskfPositionFilter::Constraint EskfPositionFilter::constraint_model(const Quat& 
   return out;
 }
 
+EskfPositionFilter::Constraint EskfPositionFilter::constraint_model(const Quat& q_OM, const Vec3& p, const Vec3& c,
+                                                                   const Vec3& a_s, const Vec3& a_c, double sin_phase,
+                                                                   double cos_phase) const {
+  Constraint out = constraint_model(q_OM, p, c + sin_phase * a_s + cos_phase * a_c);
+  out.H.block<2, 3>(0, kAs) = sin_phase * out.H.block<2, 3>(0, kC);
+  out.H.block<2, 3>(0, kAc) = cos_phase * out.H.block<2, 3>(0, kC);
+  return out;
+}
+
+Vec3 EskfPositionFilter::port_now() const {
+  if (!run_.port_follows_periodic) return run_.x.c;
+  const double a = run_.port_periodic.phase(ns_to_s(run_.t_ns));
+  return run_.x.c + std::sin(a) * run_.x.as + std::cos(a) * run_.x.ac;
+}
+
+Eigen::Matrix<double, 3, 9> EskfPositionFilter::port_jacobian() const {
+  double s = 0.0, c = 0.0;
+  if (run_.port_follows_periodic) {
+    const double a = run_.port_periodic.phase(ns_to_s(run_.t_ns));
+    s = std::sin(a);
+    c = std::cos(a);
+  }
+  Eigen::Matrix<double, 3, 9> J;
+  J << Mat3::Identity(), s * Mat3::Identity(), c * Mat3::Identity();
+  return J;
+}
+
 void EskfPositionFilter::apply_constraint() {
   const PortConstraintOptions& co = setup_.opt.constraint;
   if (!co.enabled || !run_.port_set || !run_.x.initialised) return;
   if (!run_.occluded && !co.while_visible) return;
   if (run_.have_constraint_t && ns_to_s(run_.t_ns - run_.last_constraint_t) < co.interval_s - 1e-9) return;
-  const Constraint k = constraint_model(run_.x.q_OM, run_.x.p, run_.x.c);
+  const double a = run_.port_follows_periodic ? run_.port_periodic.phase(ns_to_s(run_.t_ns)) : 0.0;
+  const Constraint k = run_.port_follows_periodic
+                           ? constraint_model(run_.x.q_OM, run_.x.p, run_.x.c, run_.x.as, run_.x.ac, std::sin(a), std::cos(a))
+                           : constraint_model(run_.x.q_OM, run_.x.p, run_.x.c);
   const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * co.model_sigma_m * co.model_sigma_m;
   double nis = 0.0;
   const Eigen::Vector2d r = -k.h;
@@ -248,6 +287,33 @@ void EskfPositionFilter::set_port(const Vec3& c_O, const Mat3& cov) {
   const double s = setup_.opt.constraint.port_motion_sigma_m;
   x.P.block<3, 3>(kC, kC) = cov + s * s * setup_.port_motion_shape;
   run_.port_set = true;
+}
+
+// The port when the marker is first hidden, from the lines seen so far: the periodic fit at the
+// filter's time when a breathing period is given and the fit is conditioned (its covariance plus
+// what the amplitudes' error adds over the cycle), else the fixed port's least squares.
+void EskfPositionFilter::set_port_from_lines() {
+  const characterisation::PeriodicPortEstimate& pp = run_.port_periodic;
+  if (setup_.opt.constraint.port_motion_period_s > 0 && pp.ok()) {
+    // c0 and the amplitudes with their joint covariance; the irregularity on c0.
+    const characterisation::PeriodicPortEstimate::Vec9 v = pp.parameters();
+    const characterisation::PeriodicPortEstimate::Mat9 C = pp.parameter_covariance();
+    set_port(v.head<3>(), C.block<3, 3>(0, 0));
+    State& x = run_.x;
+    x.as = v.segment<3>(3);
+    x.ac = v.segment<3>(6);
+    constexpr int idx[3] = {kC, kAs, kAc};
+    for (int i = 1; i < 3; ++i) {
+      x.P.block<3, kDim>(idx[i], 0).setZero();
+      x.P.block<kDim, 3>(0, idx[i]).setZero();
+    }
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (i > 0 || j > 0) x.P.block<3, 3>(idx[i], idx[j]) = C.block<3, 3>(3 * i, 3 * j);
+    run_.port_follows_periodic = true;
+  } else if (run_.port_ls.ok()) {
+    set_port(run_.port_ls.port(), run_.port_ls.covariance());
+  }
 }
 
 void EskfPositionFilter::predict(const ImuSample& imu) {
@@ -275,8 +341,7 @@ void EskfPositionFilter::update(const OtsSample& ots) {
   run_.diag.last_update_accepted = false;
   if (!ots.visible) {
     ++run_.diag.ots_occluded;
-    if (!run_.occluded && setup_.opt.constraint.enabled && run_.port_ls.ok())
-      set_port(run_.port_ls.port(), run_.port_ls.covariance());  // the least squares so far
+    if (!run_.occluded && setup_.opt.constraint.enabled) set_port_from_lines();
     run_.occluded = true;
     return;
   }
@@ -287,6 +352,8 @@ void EskfPositionFilter::update(const OtsSample& ots) {
   run_.occluded = false;
   const Quat q = ots.q_OM.normalized();
   run_.port_ls.add_line(ots.p_OM_O + q * setup_.t_M, q * setup_.u_M);
+  if (setup_.opt.constraint.port_motion_period_s > 0)
+    run_.port_periodic.add_line(ns_to_s(ots.t_ns), ots.p_OM_O + q * setup_.t_M, q * setup_.u_M);
   if (!run_.x.initialised) {
     initialise(ots);
     run_.diag.last_update_accepted = true;
@@ -352,9 +419,14 @@ PositionEstimate EskfPositionFilter::position_estimate() const {
   e.p_OI2_O = x.p;
   e.v_O = x.v;
   e.accel_bias_I2 = x.ba;
-  e.port_O = x.c;
+  e.port_O = port_now();
   e.port_set = run_.port_set;
-  e.cov_port = x.P.block<3, 3>(kC, kC);
+  const Eigen::Matrix<double, 3, 9> Jc = port_jacobian();
+  Eigen::Matrix<double, 9, 9> Pc;
+  constexpr int idx[3] = {kC, kAs, kAc};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Pc.block<3, 3>(3 * i, 3 * j) = x.P.block<3, 3>(idx[i], idx[j]);
+  e.cov_port = Jc * Pc * Jc.transpose();
   // tip = p + R (t_M - p_MI2_M): d tip = dp - [R (t_M - p_MI2_M)]x dtheta.
   Eigen::Matrix<double, 3, kDim> J = Eigen::Matrix<double, 3, kDim>::Zero();
   J.block<3, 3>(0, kTheta) = -so3::hat(x.q_OM * (setup_.t_M - setup_.opt.p_MI2_M));

@@ -7,8 +7,9 @@
 //                  accelerometer bias left after Eq. 1's), c (the port in O), E_a and E_g (IMU2's
 //                  accelerometer and gyro scale and misalignment errors, 3x3 each: a MEMS part's
 //                  1 % and 6 mrad turn gravity into centimetres within seconds)
-//   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc, vec(dE_a), vec(dE_g)): 36 (vec row-major);
-//                  R_OM_true = Exp(dtheta_O) R_OM
+//   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc, vec(dE_a), vec(dE_g), da_s, da_c): 42 (vec
+//                  row-major); R_OM_true = Exp(dtheta_O) R_OM; da_s, da_c the breathing's amplitudes
+//                  (port c(t) = c + a_s sin(w tau) + a_c cos(w tau) when its period is given, else 0)
 //   gravity        g_O = g0 * (-R_OI1 a1 / |a1|), a1 the running mean of IMU1's corrected
 //                  accelerometer (Eq. 1: a = M (s - b); Eq. 2: R_OI1), the OTS still;
 //                  options.gravity_dir_O until IMU1 has spoken
@@ -17,7 +18,7 @@
 //                  error: dtheta' = dtheta + A dw, dw = -db_g + J_g dE_g,
 //                  dv' = dv + (-[R f]x dtheta + R df) dt, df = -db_a + J_a dE_a, dp' = dp + dv dt;
 //                  (J(i, 3i + j) = -y_j for y the corrected reading); port: Gauss-Markov
-//                  c' - c_mean = phi (c - c_mean)
+//                  c' - c_mean = phi (c - c_mean); the breathing's amplitudes constant
 //   OTS update     orientation and marker position together (6-d, chi-square gate): the frame at
 //                  t_m is applied to the state at the filter's time t through the first-order
 //                  prediction R(t_m) = R Exp(R_MI2 w tau), p_M(t_m) = p + v tau - R p_MI2_M
@@ -55,6 +56,11 @@ struct PortConstraintOptions {
   // The direction the port moves along (the body's normal), when known: the motion's variance
   // then lies along it only. Zero: isotropic.
   Vec3 port_motion_dir_O = Vec3::Zero();
+  // > 0: the port moves periodically with this period (breathing). While visible the lines fit
+  // c(t) = c0 + a_s sin + a_c cos at that period (characterisation::PeriodicPortEstimate); while
+  // hidden the port follows the fitted motion, with the fit's covariance, and port_motion_sigma_m
+  // is then what the sine leaves (an irregular breath; 0: none). 0: the Gauss-Markov motion alone.
+  double port_motion_period_s = 0.0;
   // The port least squares: per-line perpendicular noise [m] (< 0: from the OTS noise,
   // sqrt(sigma_p^2 + (sigma_theta * 0.25 m)^2)) and the smallest condition accepted.
   double line_sigma_m = -1.0;
@@ -87,7 +93,7 @@ struct PositionEstimate {
 
 class EskfPositionFilter final : public Filter {
  public:
-  static constexpr int kDim = 36;
+  static constexpr int kDim = 42;
   using VecN = Eigen::Matrix<double, kDim, 1>;
   using MatN = Eigen::Matrix<double, kDim, kDim>;
 
@@ -113,12 +119,17 @@ class EskfPositionFilter final : public Filter {
     Eigen::Matrix<double, 2, kDim> H;
   };
   Constraint constraint_model(const Quat& q_OM, const Vec3& p, const Vec3& c) const;
+  // The same for the breathing port c + a_s sin + a_c cos at a phase (sin, cos given): the
+  // amplitudes' columns are the port's times sin and cos.
+  Constraint constraint_model(const Quat& q_OM, const Vec3& p, const Vec3& c, const Vec3& a_s, const Vec3& a_c,
+                              double sin_phase, double cos_phase) const;
 
  private:
   struct State {
     Quat q_OM = Quat::Identity();
     Vec3 bg = Vec3::Zero(), p = Vec3::Zero(), v = Vec3::Zero(), ba = Vec3::Zero(), c = Vec3::Zero();
     Vec3 c_mean = Vec3::Zero();
+    Vec3 as = Vec3::Zero(), ac = Vec3::Zero();  // the breathing's amplitudes (zero for a fixed port)
     Mat3 Ea = Mat3::Zero(), Eg = Mat3::Zero();
     MatN P = MatN::Zero();
     bool initialised = false;
@@ -129,6 +140,9 @@ class EskfPositionFilter final : public Filter {
   void propagate(const Vec3& gyro, const Vec3& accel, double dt);
   void apply_ots(const OtsSample& ots);
   void apply_constraint();
+  void set_port_from_lines();
+  Vec3 port_now() const;                      // the port at the filter's time
+  Eigen::Matrix<double, 3, 9> port_jacobian() const;  // d port_now / d(dc, da_s, da_c)
   void initialise(const OtsSample& ots);
   Vec3 gravity_O() const;
   Vec3 rate(const Vec3& gyro) const { return (Mat3::Identity() - run_.x.Eg) * (gyro - run_.x.bg); }
@@ -159,6 +173,8 @@ class EskfPositionFilter final : public Filter {
     double last_constraint_nis = 0.0;
     long constraint_updates = 0;
     characterisation::PortEstimate port_ls;
+    characterisation::PeriodicPortEstimate port_periodic;
+    bool port_follows_periodic = false;  // the port is c + a_s sin + a_c cos (State::as, ac)
     FilterDiagnostics diag;
   };
 

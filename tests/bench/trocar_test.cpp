@@ -54,6 +54,23 @@ TEST_CASE("trocar constrained filter is consistent and beats double integration"
   CHECK(trocar_table(summary).find("constrained") != std::string::npos);
 }
 
+TEST_CASE("trocar breathing port followed as a fitted sine is better than as a Gauss-Markov port and consistent",
+          "[trocar]") {
+  TrocarScenario s = load_trocar_scenario(kScenarios / "trocar_breathing_tactical.yaml");
+  const int runs = 8;
+  s.filter.port_motion_periodic = false;
+  const double gauss_markov = end_rms(run_trocar(s, runs, 2), 0);
+  s.filter.port_motion_periodic = true;
+  const TrocarStudy st = run_trocar(s, runs, 2);
+  const double periodic = end_rms(st, 0);
+  INFO("Gauss-Markov port " << gauss_markov * 1e3 << " mm, periodic " << periodic * 1e3 << " mm");
+  CHECK(periodic < 0.5 * gauss_markov);
+  double nees = 0.0;
+  for (const TrocarRun& r : st.runs) nees += r.methods[0].nees.back() / runs;
+  CHECK(nees > chi2_quantile(0.005, 3 * runs) / runs);
+  CHECK(nees < chi2_quantile(0.995, 3 * runs) / runs);
+}
+
 TEST_CASE("trocar scenario is read strictly", "[trocar]") {
   const fs::path dir = fs::temp_directory_path() / "otsimu_trocar_test";
   fs::create_directories(dir);

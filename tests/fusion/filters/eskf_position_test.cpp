@@ -28,14 +28,19 @@ EskfPositionOptions options() {
   return o;
 }
 
-// The state's error injection, as the filter applies it: q = Exp(dtheta) q, p += dp, c += dc.
+// The state's error injection, as the filter applies it: q = Exp(dtheta) q, p += dp, c += dc and
+// the breathing's amplitudes a_s += da_s, a_c += da_c (the port c + a_s sin + a_c cos at a phase).
+constexpr double kSin = 0.6, kCos = -0.8;
+const Vec3 kAs(1e-3, -2e-3, 0.5e-3), kAc(-1e-3, 0.5e-3, 2e-3);
 EskfPositionFilter::Constraint perturbed(const EskfPositionFilter& f, const Quat& q, const Vec3& p, const Vec3& c,
                                          int i, double eps) {
-  Vec3 dth = Vec3::Zero(), dp = Vec3::Zero(), dc = Vec3::Zero();
+  Vec3 dth = Vec3::Zero(), dp = Vec3::Zero(), dc = Vec3::Zero(), das = Vec3::Zero(), dac = Vec3::Zero();
   if (i < 3) dth[i] = eps;
   else if (i >= 6 && i < 9) dp[i - 6] = eps;
   else if (i >= 15 && i < 18) dc[i - 15] = eps;
-  return f.constraint_model(so3::exp_quat(dth) * q, p + dp, c + dc);
+  else if (i >= 36 && i < 39) das[i - 36] = eps;
+  else if (i >= 39 && i < 42) dac[i - 39] = eps;
+  return f.constraint_model(so3::exp_quat(dth) * q, p + dp, c + dc, kAs + das, kAc + dac, kSin, kCos);
 }
 
 }  // namespace
@@ -46,7 +51,11 @@ TEST_CASE("eskf_position constraint Jacobian matches finite differences", "[filt
   const Vec3 p(0.02, -0.1, 0.95);
   // A port near the shaft line (the filter's working point) and one far from it.
   for (const Vec3& c : {Vec3(0.01, 0.12, 1.01), Vec3(0.2, 0.3, 0.7)}) {
-    const EskfPositionFilter::Constraint k = f.constraint_model(q, p, c);
+    const EskfPositionFilter::Constraint k = f.constraint_model(q, p, c, kAs, kAc, kSin, kCos);
+    const EskfPositionFilter::Constraint fixed = f.constraint_model(q, p, c + kSin * kAs + kCos * kAc);
+    CHECK((k.h - fixed.h).norm() < 1e-15);
+    CHECK(k.H.leftCols<36>() == fixed.H.leftCols<36>());
+    CHECK(fixed.H.rightCols<6>().isZero());
     const double eps = 1e-6;
     for (int i = 0; i < EskfPositionFilter::kDim; ++i) {
       const Eigen::Vector2d num =
