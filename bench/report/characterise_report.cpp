@@ -99,17 +99,11 @@ void add_gyro_checks(Json& j, const Characterisation& c) {
   }
   if (c.g_sensitivity) {
     const characterisation::GSensitivityFit& g = *c.g_sensitivity;
-    const double unit = kDegPerRad * kStandardGravity;
     Json x = Json::object();
-    std::vector<double> k, s;
-    for (int r = 0; r < 3; ++r)
-      for (int i = 0; i < 3; ++i) {
-        k.push_back(g.K(r, i) * unit);
-        s.push_back(g.K_sigma(r, i) * unit);
-      }
-    x["K_deg_s_per_g_row_major"] = Json(k);
-    x["K_sigma_deg_s_per_g"] = Json(s);
+    x["K_deg_s_per_g_row_major"] = Json(deg_s_per_g_row_major(g.K));
+    x["K_sigma_deg_s_per_g_row_major"] = Json(deg_s_per_g_row_major(g.K_sigma));
     x["chunks"] = g.chunks;
+    x["chunk_s"] = g.chunk_s;
     x["chunk_bias_sigma_deg_s"] = Json(std::vector<double>{g.residual_sigma_rad_s[0] * kDegPerRad,
                                                            g.residual_sigma_rad_s[1] * kDegPerRad,
                                                            g.residual_sigma_rad_s[2] * kDegPerRad});

@@ -371,20 +371,14 @@ void fit_g_sensitivity(Characterisation& c, const calib::GyroIntegral& gyro, std
     return;
   }
   const ch::GSensitivityFit& g = *c.g_sensitivity;
-  const double unit = kDegPerRad * kStandardGravity;
-  std::vector<double> v, s;
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) {
-      v.push_back(g.K(r, k) * unit);
-      s.push_back(g.K_sigma(r, k) * unit);
-    }
-  const double largest = g.K.cwiseAbs().maxCoeff() * unit;
+  const std::vector<double> v = deg_s_per_g_row_major(g.K), s = deg_s_per_g_row_major(g.K_sigma);
+  const double largest = g.K.cwiseAbs().maxCoeff() * kDegPerRad * kStandardGravity;
   const double largest_z = (g.K.array().abs() / g.K_sigma.array()).maxCoeff();
   add(c, "imu2.gyro.g_sensitivity_deg_s_per_g (in motion)", v, s, "deg/s/g", false,
-      fmt::format("K of bias = c + K f over {} chunks of 2.5 s (rows: gyro axes, columns: force axes; the force's spread "
+      fmt::format("K of bias = c + K f over {} chunks of {:g} s (rows: gyro axes, columns: force axes; the force's spread "
                   "{:.2f} / {:.2f} / {:.2f} m/s^2); the largest entry {:.1f} of its sigmas, {}; the IMU model has no "
                   "such term",
-                  g.chunks, g.force_spread_m_s2[0], g.force_spread_m_s2[1], g.force_spread_m_s2[2], largest_z,
+                  g.chunks, g.chunk_s, g.force_spread_m_s2[0], g.force_spread_m_s2[1], g.force_spread_m_s2[2], largest_z,
                   g.significant ? "significant" : "none beyond 3.5"));
   if (g.significant)
     warn(c, fmt::format("the gyro's bias follows the specific force (g-sensitivity up to {:.3g} deg/s/g, beyond 3.5 "
@@ -628,6 +622,13 @@ Characterisation characterise(const Recording& rec, const CharacteriseSettings& 
                         "freedom {:.1f}; the rest's frame-to-frame noise {:.4f} deg): see plots/characterise",
                         c.ots_growth->line.chi2_per_dof, c.ots_still.sigma_rad * kDegPerRad));
   return c;
+}
+
+std::vector<double> deg_s_per_g_row_major(const Mat3& K_rad_s_per_m_s2) {
+  std::vector<double> v;
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) v.push_back(K_rad_s_per_m_s2(r, k) * kDegPerRad * kStandardGravity);
+  return v;
 }
 
 }  // namespace otsimu::bench

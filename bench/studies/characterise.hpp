@@ -121,6 +121,9 @@ struct Characterisation {
   std::vector<std::string> warnings;
 };
 
+// A g-sensitivity matrix [rad/s per m/s^2] as deg/s per g, row-major (rows: gyro axes).
+std::vector<double> deg_s_per_g_row_major(const Mat3& K_rad_s_per_m_s2);
+
 // Fits everything above. Throws std::invalid_argument naming the cause (a rest too short for the
 // Allan deviation, data in the wrong units (check_rest_units), a fitted value beyond its key's range).
 Characterisation characterise(const Recording& recording, const CharacteriseSettings& settings, const std::string& source);

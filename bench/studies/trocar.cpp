@@ -67,9 +67,11 @@ EskfPositionOptions trocar_filter_options(const TrocarScenario& s, const sensors
   c.interval_s = s.filter.interval_s;
   c.model_sigma_m = s.filter.model_sigma_mm * 1e-3;
   const double amp = s.scene.breathing_amplitude_mm * 1e-3;
-  const double derived_sigma = s.filter.port_motion_periodic ? 0.0 : amp / std::sqrt(2.0);
-  c.port_motion_sigma_m = s.filter.port_motion_sigma_mm >= 0 ? s.filter.port_motion_sigma_mm * 1e-3 : derived_sigma;
-  if (s.filter.port_motion_periodic && amp > 0) c.port_motion_period_s = s.scene.breathing_period_s;
+  c.port_motion_sigma_m = s.filter.port_motion_sigma_mm >= 0 ? s.filter.port_motion_sigma_mm * 1e-3 : amp / std::sqrt(2.0);
+  if (s.filter.port_motion_periodic && amp > 0) {
+    c.port_motion_period_s = s.scene.breathing_period_s;
+    c.periodic_residual_sigma_m = s.filter.periodic_residual_sigma_mm * 1e-3;
+  }
   if (s.filter.port_motion_along_breathing) c.port_motion_dir_O = s.scene.breathing_dir.normalized();
   c.port_motion_tau_s = s.filter.port_motion_tau_s > 0 ? s.filter.port_motion_tau_s : s.scene.breathing_period_s / (2.0 * kPi);
   return o;
@@ -175,11 +177,11 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
         if (imu.imu == ImuId::I2 && imu.t_ns > t_occ && imu.t_ns <= t_end) record(imu);
       },
       [&](const OtsSample& ots) {
-        const bool port_was_set = con.position_estimate().port_set;
+        const bool port_was_set = con.port_set();
         con.update(ots);
         dint.update(ots);
         eskf.update(ots);
-        if (!port_was_set && con.position_estimate().port_set) {
+        if (!port_was_set && con.port_set()) {
           // The constrained filter's port when it is set (the first hidden frame), against the
           // true port at the filter's time (it moves when the patient breathes).
           const PositionEstimate pe = con.position_estimate();

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -68,9 +69,11 @@ struct TrocarFilterSpec {
   // false: isotropic.
   bool port_motion_along_breathing = false;
   // The port follows a sine at the scene's breathing period, fitted to the lines while visible
-  // (PortConstraintOptions::port_motion_period_s); port_motion_sigma_mm is then what the sine
-  // leaves (< 0: 0, the simulated breath is a pure sine).
+  // (PortConstraintOptions::port_motion_period_s), with periodic_residual_sigma_mm of
+  // Gauss-Markov motion beside it (what the sine leaves; 0: the simulated breath is a pure sine);
+  // the port_motion_* figures hold when the fit is not conditioned.
   bool port_motion_periodic = false;
+  double periodic_residual_sigma_mm = 0.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -81,6 +84,7 @@ struct TrocarFilterSpec {
     a->Visit(OTSIMU_NVP(initial_accel_bias_sigma_m_s2).in(Range::positive()));
     a->Visit(OTSIMU_NVP(port_motion_along_breathing));
     a->Visit(OTSIMU_NVP(port_motion_periodic));
+    a->Visit(OTSIMU_NVP(periodic_residual_sigma_mm).in(Range::at_least(0)));
   }
 };
 
@@ -131,10 +135,10 @@ struct TrocarRun {
   std::uint64_t run = 0;
   TrocarTrace methods[kTrocarMethods];
   // The constrained filter's port when set (the first hidden frame) against the true port then,
-  // the sqrt(trace) of its covariance and its NEES (3 dof).
-  double port_err_m = 0.0;
-  double port_sigma_m = 0.0;
-  double port_nees = 0.0;
+  // the sqrt(trace) of its covariance and its NEES (3 dof); NaN when it was never set.
+  double port_err_m = std::numeric_limits<double>::quiet_NaN();
+  double port_sigma_m = std::numeric_limits<double>::quiet_NaN();
+  double port_nees = std::numeric_limits<double>::quiet_NaN();
   double depth_change_m = 0.0;    // |depth(end) - depth(last visible)|: what depth_frozen misses
 };
 

@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -256,7 +257,7 @@ HighFrequencyNoise gyro_high_frequency_noise(std::span<const TimeNs> t_ns, std::
   if (h.triplets < 100) return HighFrequencyNoise{};
   const double n = static_cast<double>(h.triplets);
   // sigma = E|d| / (sqrt(2 / pi) sqrt(6)); density = sigma sqrt(mean dt).
-  h.density = sum_abs / n / (std::sqrt(2.0 / 3.14159265358979323846) * std::sqrt(6.0)) * std::sqrt(sum_dt / n);
+  h.density = sum_abs / n / (std::sqrt(2.0 / kPi) * std::sqrt(6.0)) * std::sqrt(sum_dt / n);
   return h;
 }
 
@@ -275,6 +276,7 @@ GSensitivityFit fit_g_sensitivity(const calib::GyroIntegral& gyro, std::span<con
     double den = 0.0;
     const TimeNs from = inc[i].t0_ns;
     TimeNs to = from;
+    const std::size_t first = i;
     for (; i < inc.size() && inc[i].t1_ns <= end; ++i) {
       Vec3 g;
       if (!gyro.integral(inc[i].t0_ns + d, inc[i].t1_ns + d, g)) continue;
@@ -283,7 +285,7 @@ GSensitivityFit fit_g_sensitivity(const calib::GyroIntegral& gyro, std::span<con
       den += dt * dt;
       to = inc[i].t1_ns;
     }
-    if (i < inc.size() && inc[i].t1_ns > end && to == from) ++i;  // an increment longer than a chunk
+    if (i == first) ++i;  // an increment longer than a chunk
     if (!(den > 0.0) || ns_to_s(to - from) < 0.5 * chunk_s) continue;
     const auto lo = std::lower_bound(accel_t_ns.begin(), accel_t_ns.end(), from + d);
     const auto hi = std::upper_bound(accel_t_ns.begin(), accel_t_ns.end(), to + d);
@@ -295,9 +297,13 @@ GSensitivityFit fit_g_sensitivity(const calib::GyroIntegral& gyro, std::span<con
   }
   GSensitivityFit out;
   out.chunks = b.size();
-  if (b.size() < 12)
-    throw std::invalid_argument("the g-sensitivity needs 12 chunks of " + std::to_string(chunk_s) + " s of motion, got " +
-                                std::to_string(b.size()));
+  out.chunk_s = chunk_s;
+  if (b.size() < kMinGSensitivityChunks) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "the g-sensitivity needs %zu chunks of %g s of motion, got %zu", kMinGSensitivityChunks,
+                  chunk_s, b.size());
+    throw std::invalid_argument(msg);
+  }
   const double n = static_cast<double>(b.size());
   Vec3 fm = Vec3::Zero();
   for (const Vec3& x : f) fm += x;

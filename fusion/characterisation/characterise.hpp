@@ -10,7 +10,7 @@
 //   stream_rate              a stream's frame rate from its stamps (missing frames allowed)
 //   estimate_dropouts        the fraction of a stream's frames missing during movement
 //   gyro_high_frequency_noise  the gyro's white noise from its own samples (no OTS), in any span
-//   fit_g_sensitivity        a gyro bias that follows the specific force (deg/s per g), in motion
+//   fit_g_sensitivity        a gyro bias that follows the specific force (K in rad/s per m/s^2), in motion
 #include <cstddef>
 #include <span>
 #include <utility>
@@ -127,14 +127,18 @@ HighFrequencyNoise gyro_high_frequency_noise(std::span<const TimeNs> t_ns, std::
 //   b_j = sum dt (g - G^-1 y) / sum dt^2  over its increments,
 // against the chunk's mean specific force f_j (IMU2 axes, the accelerometer's samples inside it):
 // b_j = c + K f_j + e_j by least squares per gyro axis; the scatter of e_j gives the sigmas (n - 4
-// degrees of freedom). `significant`: an entry of K beyond 3.5 of its sigmas (about 1 % over the
-// nine for independent chunk errors). Throws std::invalid_argument with fewer than 12 chunks or a
-// specific force that does not vary enough to separate K from c.
+// degrees of freedom). `significant`: an entry of K beyond 3.5 of its sigmas (for independent chunk
+// errors about 1 % over the nine with the 40 chunks required at least: Student's t on 36 degrees of
+// freedom; with fewer chunks the t tails make it several per cent). Throws std::invalid_argument
+// with fewer than kMinGSensitivityChunks chunks or a specific force that does not vary enough to
+// separate K from c.
+inline constexpr std::size_t kMinGSensitivityChunks = 40;
 struct GSensitivityFit {
   Mat3 K = Mat3::Zero(), K_sigma = Mat3::Zero();  // [rad/s per m/s^2]; row: gyro axis, column: force axis
   Vec3 residual_sigma_rad_s = Vec3::Zero();       // of a chunk's bias about the fit, per axis
   Vec3 force_spread_m_s2 = Vec3::Zero();          // sd of the chunks' mean specific force, per axis
   std::size_t chunks = 0;
+  double chunk_s = 0.0;
   bool significant = false;
 };
 GSensitivityFit fit_g_sensitivity(const calib::GyroIntegral& gyro, std::span<const calib::OrientationIncrement> increments,

@@ -129,12 +129,6 @@ Vec3 PeriodicPortEstimate::port(double t_s) const {
   return origin_ + basis(t_s) * solution();
 }
 
-Vec3 PeriodicPortEstimate::velocity(double t_s) const {
-  const Vec9 x = solution();
-  const double a = omega_ * (t_s - t_first_);
-  return omega_ * (std::cos(a) * x.segment<3>(3) - std::sin(a) * x.segment<3>(6));
-}
-
 PeriodicPortEstimate::Vec9 PeriodicPortEstimate::parameters() const {
   Vec9 x = solution();
   if (count_ > 0) x.head<3>() += origin_;
@@ -144,11 +138,8 @@ PeriodicPortEstimate::Vec9 PeriodicPortEstimate::parameters() const {
 PeriodicPortEstimate::Mat9 PeriodicPortEstimate::parameter_covariance() const {
   if (!ok()) return Mat9::Zero();
   const Mat9 inv = A_.ldlt().solve(Mat9::Identity());
-  double s2 = sigma_perp_ * sigma_perp_;
-  if (count_ >= 5) {
-    const double r = rms_residual_m();
-    s2 = std::max(s2, r * r * static_cast<double>(count_) / static_cast<double>(2 * count_ - 9));
-  }
+  const double r = rms_residual_m();  // ok(): at least 5 lines, so 2N - 9 > 0
+  const double s2 = std::max(sigma_perp_ * sigma_perp_, r * r * static_cast<double>(count_) / static_cast<double>(2 * count_ - 9));
   return s2 * inv;
 }
 

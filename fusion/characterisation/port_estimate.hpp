@@ -78,12 +78,13 @@ class PeriodicPortEstimate {
   // lambda_min(A) / lambda_max(A) of the 9 x 9 normal matrix (0 before 9 unknowns are seen).
   double condition() const;
   bool ok() const { return count_ >= 5 && condition() >= min_condition_; }
-  // The port, its velocity and the covariance of its error at time t [m, m/s, m^2].
+  // The port and the covariance of its error at time t [m, m^2]; while !ok(), the first line's
+  // point and zero (no solution is attempted: unlike the fixed port's, the 9 x 9 system has no
+  // useful pseudo-inverse before the lines spread over the cycle).
   Vec3 port(double t_s) const;
-  Vec3 velocity(double t_s) const;
   Mat3 covariance(double t_s) const;
   double rms_residual_m() const;  // RMS perpendicular distance of the lines from c(t)
-  // (c0, a_s, a_c) in O and their covariance; the phase w (t - t_first) of a time.
+  // (c0, a_s, a_c) in O and their covariance (zero while !ok()); the phase w (t - t_first) of a time.
   Vec9 parameters() const;
   Mat9 parameter_covariance() const;
   double phase(double t_s) const { return omega_ * (t_s - t_first_); }

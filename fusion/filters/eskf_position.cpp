@@ -57,6 +57,8 @@ EskfPositionFilter::Setup EskfPositionFilter::make_setup(const FilterConfig& con
   require(c.min_condition > 0 && c.min_condition < 1, "constraint.min_condition must be in (0, 1)");
   require(c.port_motion_period_s >= 0 && std::isfinite(c.port_motion_period_s),
           "constraint.port_motion_period_s must be >= 0");
+  require(c.periodic_residual_sigma_m >= 0 && std::isfinite(c.periodic_residual_sigma_m),
+          "constraint.periodic_residual_sigma_m must be >= 0");
   s.opt = o;
   s.opt.gravity_dir_O.normalize();
   s.R_OI1 = calib.q_OI1.normalized().toRotationMatrix();
@@ -135,7 +137,8 @@ void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double d
   x.v += a * dt;
   x.q_OM = step.q_OM.normalized();
   const PortConstraintOptions& co = setup_.opt.constraint;
-  const double phi = co.port_motion_sigma_m > 0 ? std::exp(-dt / co.port_motion_tau_s) : 1.0;
+  const double sigma_c = port_motion_sigma(run_.port_follows_periodic);
+  const double phi = sigma_c > 0 ? std::exp(-dt / co.port_motion_tau_s) : 1.0;
   x.c = x.c_mean + phi * (x.c - x.c_mean);
 
   MatN F = MatN::Identity();
@@ -162,7 +165,7 @@ void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double d
   x.P.block<3, 3>(kV, kV).diagonal().array() += qa * dt;
   x.P.block<3, 3>(kBa, kBa).diagonal().array() += setup_.accel_bias_psd * dt;
   if (run_.port_set) {
-    const double s2 = co.port_motion_sigma_m * co.port_motion_sigma_m;
+    const double s2 = sigma_c * sigma_c;
     x.P.block<3, 3>(kC, kC) += s2 * (1.0 - phi * phi) * setup_.port_motion_shape;
   }
   detail::symmetrize(x.P);
@@ -278,41 +281,46 @@ void EskfPositionFilter::apply_constraint() {
   run_.last_constraint_t = run_.t_ns;
 }
 
-void EskfPositionFilter::set_port(const Vec3& c_O, const Mat3& cov) {
+// The port state c = c_O with covariance cov plus the motion model's (Gauss-Markov, or what the
+// fitted sine leaves), uncorrelated with the rest; the breathing's amplitudes zero and out of the
+// estimate (a fixed port) until set_port_from_lines puts them back.
+void EskfPositionFilter::place_port(const Vec3& c_O, const Mat3& cov, bool periodic) {
   State& x = run_.x;
   x.c = c_O;
   x.c_mean = c_O;
-  x.P.block<3, kDim>(kC, 0).setZero();
-  x.P.block<kDim, 3>(0, kC).setZero();
-  const double s = setup_.opt.constraint.port_motion_sigma_m;
+  x.as.setZero();
+  x.ac.setZero();
+  for (const int k : {kC, kAs, kAc}) {
+    x.P.block<3, kDim>(k, 0).setZero();
+    x.P.block<kDim, 3>(0, k).setZero();
+  }
+  const double s = port_motion_sigma(periodic);
   x.P.block<3, 3>(kC, kC) = cov + s * s * setup_.port_motion_shape;
   run_.port_set = true;
+  run_.port_follows_periodic = periodic;
 }
 
-// The port when the marker is first hidden, from the lines seen so far: the periodic fit at the
-// filter's time when a breathing period is given and the fit is conditioned (its covariance plus
-// what the amplitudes' error adds over the cycle), else the fixed port's least squares.
+void EskfPositionFilter::set_port(const Vec3& c_O, const Mat3& cov) { place_port(c_O, cov, false); }
+
+// The port when the marker is first hidden, from the lines seen so far: with a breathing period
+// given and its fit conditioned, c0 and the two amplitudes of the fitted sine as states with the
+// fit's joint 9 x 9 covariance (the port then follows c + a_s sin + a_c cos); else the fixed port's
+// least squares, with the Gauss-Markov motion.
 void EskfPositionFilter::set_port_from_lines() {
   const characterisation::PeriodicPortEstimate& pp = run_.port_periodic;
   if (setup_.opt.constraint.port_motion_period_s > 0 && pp.ok()) {
-    // c0 and the amplitudes with their joint covariance; the irregularity on c0.
     const characterisation::PeriodicPortEstimate::Vec9 v = pp.parameters();
     const characterisation::PeriodicPortEstimate::Mat9 C = pp.parameter_covariance();
-    set_port(v.head<3>(), C.block<3, 3>(0, 0));
+    place_port(v.head<3>(), C.block<3, 3>(0, 0), true);
     State& x = run_.x;
     x.as = v.segment<3>(3);
     x.ac = v.segment<3>(6);
     constexpr int idx[3] = {kC, kAs, kAc};
-    for (int i = 1; i < 3; ++i) {
-      x.P.block<3, kDim>(idx[i], 0).setZero();
-      x.P.block<kDim, 3>(0, idx[i]).setZero();
-    }
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         if (i > 0 || j > 0) x.P.block<3, 3>(idx[i], idx[j]) = C.block<3, 3>(3 * i, 3 * j);
-    run_.port_follows_periodic = true;
   } else if (run_.port_ls.ok()) {
-    set_port(run_.port_ls.port(), run_.port_ls.covariance());
+    place_port(run_.port_ls.port(), run_.port_ls.covariance(), false);
   }
 }
 
@@ -421,6 +429,7 @@ PositionEstimate EskfPositionFilter::position_estimate() const {
   e.accel_bias_I2 = x.ba;
   e.port_O = port_now();
   e.port_set = run_.port_set;
+  e.port_periodic = run_.port_follows_periodic;
   const Eigen::Matrix<double, 3, 9> Jc = port_jacobian();
   Eigen::Matrix<double, 9, 9> Pc;
   constexpr int idx[3] = {kC, kAs, kAc};

@@ -9,7 +9,8 @@
 //                  1 % and 6 mrad turn gravity into centimetres within seconds)
 //   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc, vec(dE_a), vec(dE_g), da_s, da_c): 42 (vec
 //                  row-major); R_OM_true = Exp(dtheta_O) R_OM; da_s, da_c the breathing's amplitudes
-//                  (port c(t) = c + a_s sin(w tau) + a_c cos(w tau) when its period is given, else 0)
+//                  (port c(t) = c + a_s sin(w tau) + a_c cos(w tau) when it follows the fitted
+//                  breathing, else a_s = a_c = 0 and their rows untouched)
 //   gravity        g_O = g0 * (-R_OI1 a1 / |a1|), a1 the running mean of IMU1's corrected
 //                  accelerometer (Eq. 1: a = M (s - b); Eq. 2: R_OI1), the OTS still;
 //                  options.gravity_dir_O until IMU1 has spoken
@@ -25,9 +26,11 @@
 //                  (tau = t_m - t: no re-propagation history, unlike the eskf; frames should
 //                  arrive with little latency)
 //   port           while visible every frame's shaft line {p_OM + R t_M + lambda R u_M} feeds a
-//                  recursive least-squares port (characterisation::PortEstimate); when the marker
-//                  is first hidden and the estimate is well conditioned, c and its covariance are
-//                  taken from it (plus the breathing variance)
+//                  recursive least-squares port (characterisation::PortEstimate) and, with a
+//                  breathing period, the sine c0 + a_s sin + a_c cos through the same lines
+//                  (PeriodicPortEstimate); when the marker is first hidden the conditioned one
+//                  (the sine first) gives c (and a_s, a_c) with its covariance, plus the
+//                  Gauss-Markov motion's variance
 //   constraint     z = 0 = E^T [R_OM^T (c - p) - (t_M - p_MI2_M)], E two unit vectors across the
 //                  shaft axis u_M: the port's offset from the shaft line in M; R = model_sigma^2 I;
 //                  every constraint_interval_s while occluded (and while visible when asked)
@@ -57,10 +60,13 @@ struct PortConstraintOptions {
   // then lies along it only. Zero: isotropic.
   Vec3 port_motion_dir_O = Vec3::Zero();
   // > 0: the port moves periodically with this period (breathing). While visible the lines fit
-  // c(t) = c0 + a_s sin + a_c cos at that period (characterisation::PeriodicPortEstimate); while
-  // hidden the port follows the fitted motion, with the fit's covariance, and port_motion_sigma_m
-  // is then what the sine leaves (an irregular breath; 0: none). 0: the Gauss-Markov motion alone.
+  // c(t) = c0 + a_s sin + a_c cos at that period (characterisation::PeriodicPortEstimate); when the
+  // marker is first hidden and that fit is conditioned, c0 and the amplitudes become states with
+  // the fit's covariance, and the Gauss-Markov motion has periodic_residual_sigma_m (what the sine
+  // leaves: an irregular breath) instead of port_motion_sigma_m. Otherwise (0, or the fit not
+  // conditioned) the fixed port's least squares with the Gauss-Markov motion.
   double port_motion_period_s = 0.0;
+  double periodic_residual_sigma_m = 0.0;
   // The port least squares: per-line perpendicular noise [m] (< 0: from the OTS noise,
   // sqrt(sigma_p^2 + (sigma_theta * 0.25 m)^2)) and the smallest condition accepted.
   double line_sigma_m = -1.0;
@@ -85,6 +91,7 @@ struct PositionEstimate {
   Vec3 p_OI2_O = Vec3::Zero(), v_O = Vec3::Zero(), accel_bias_I2 = Vec3::Zero();
   Vec3 port_O = Vec3::Zero();
   bool port_set = false;
+  bool port_periodic = false;  // the port follows the fitted breathing (else fixed, Gauss-Markov)
   Mat3 cov_tip = Mat3::Zero();   // [m^2]
   Mat3 cov_port = Mat3::Zero();  // [m^2]
   double last_constraint_nis = 0.0;
@@ -108,12 +115,14 @@ class EskfPositionFilter final : public Filter {
   PositionEstimate position_estimate() const;
   const MatN& covariance() const { return run_.x.P; }
   const characterisation::PortEstimate& port_estimate() const { return run_.port_ls; }
+  const characterisation::PeriodicPortEstimate& periodic_port_estimate() const { return run_.port_periodic; }
+  bool port_set() const { return run_.port_set; }
   // Sets the port state (e.g. from an offline `pivot` fit) instead of the online least squares.
   void set_port(const Vec3& c_O, const Mat3& cov);
   void reset();
 
   // The constraint's residual and Jacobian (public for the numerical check in the tests):
-  // h(x) = E^T [R_OM^T (c - p) - (t_M - p_MI2_M)], H = dh/ddx (2 x 18).
+  // h(x) = E^T [R_OM^T (c - p) - (t_M - p_MI2_M)], H = dh/ddx (2 x kDim).
   struct Constraint {
     Eigen::Vector2d h;
     Eigen::Matrix<double, 2, kDim> H;
@@ -141,6 +150,10 @@ class EskfPositionFilter final : public Filter {
   void apply_ots(const OtsSample& ots);
   void apply_constraint();
   void set_port_from_lines();
+  void place_port(const Vec3& c_O, const Mat3& cov, bool periodic);
+  double port_motion_sigma(bool periodic) const {
+    return periodic ? setup_.opt.constraint.periodic_residual_sigma_m : setup_.opt.constraint.port_motion_sigma_m;
+  }
   Vec3 port_now() const;                      // the port at the filter's time
   Eigen::Matrix<double, 3, 9> port_jacobian() const;  // d port_now / d(dc, da_s, da_c)
   void initialise(const OtsSample& ots);

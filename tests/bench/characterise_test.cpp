@@ -148,8 +148,11 @@ TEST_CASE("characterise recovers a simulated rig's noise densities, offset, moun
     // The gyro's own high-frequency noise: the density at rest within 10 % per axis; in a motion
     // that adds little at 200 Hz, a bound near it, so a white gyro term is never called more than
     // the sensor's noise.
-    for (int i = 0; i < 3; ++i) CHECK(c.gyro_hf_rest.density[i] == Approx(k.gyro_density).epsilon(0.10));
-    CHECK(c.gyro_hf_bound_density >= 0.9 * k.gyro_density);
+    for (int i = 0; i < 3; ++i) {
+      CHECK(c.gyro_hf_rest.density[i] == Approx(k.gyro_density).epsilon(0.10));
+      CHECK(c.gyro_hf_motion.density[i] >= 0.9 * k.gyro_density);
+      CHECK(c.gyro_hf_motion.density[i] <= 1.3 * k.gyro_density);
+    }
     CHECK(c.gyro_hf_bound_density <= 1.3 * k.gyro_density);
     // The simulated gyro has no g-sensitivity, and the fit sees none (the force turns with the marker).
     REQUIRE(c.g_sensitivity);

@@ -160,11 +160,16 @@ TEST_CASE("gyro_high_frequency_noise reads the white density through a hand's mo
     for (std::size_t k = 0; k < t.size(); ++k)
       if (t[k] < s_to_ns(10.0) || t[k] > s_to_ns(40.0))
         w[k] += Vec3(n01(rng), n01(rng), n01(rng)) * (9 * N / std::sqrt(0.005));
-    t.erase(t.begin() + 4000, t.begin() + 4100);
-    w.erase(w.begin() + 4000, w.begin() + 4100);
+    // Five gaps of 0.5 s: their triplets would add some 25 % to the mean |d| if the spacing
+    // check let them in.
+    for (const int at : {2400, 3600, 4800, 6000, 7200}) {
+      t.erase(t.begin() + at, t.begin() + at + 100);
+      w.erase(w.begin() + at, w.begin() + at + 100);
+    }
     const std::vector<std::pair<TimeNs, TimeNs>> spans{{s_to_ns(10.0), s_to_ns(40.0)}};
     const HighFrequencyNoise h = gyro_high_frequency_noise(t, w, spans);
     CHECK(h.triplets > 5000);
+    CHECK(h.triplets < 6000 - 5 * 100);
     for (int i = 0; i < 3; ++i) CHECK(h.density[i] == Approx(N).epsilon(0.10));
   }
   SECTION("too few samples give zero") {
@@ -176,8 +181,10 @@ TEST_CASE("gyro_high_frequency_noise reads the white density through a hand's mo
 namespace {
 // A hand-held marker tilting through +-40 deg (so gravity turns in the gyro's axes) with a gyro
 // whose bias follows the specific force by K, white gyro noise, and 20 Hz OTS frames of 0.03 deg
-// noise (`turning` 0: a still marker). Returns the fit over `seconds` (identity gyro map, no offset).
-GSensitivityFit g_sensitivity_of(const Mat3& K, double seconds, std::uint64_t seed, double turning = 1.0) {
+// noise (`turning` 0: a still marker). The gyro is mounted by R (omega_M = R omega_meas, the gyro map
+// G = R) and stamped offset_s late. Returns the fit over `seconds`.
+GSensitivityFit g_sensitivity_of(const Mat3& K, double seconds, std::uint64_t seed, double turning = 1.0,
+                                 const Mat3& R = Mat3::Identity(), double offset_s = 0.0) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   const double dt = 1.0 / 200.0, N = 1.5e-4, ots_sigma = 0.03 * kRadPerDeg;
@@ -192,10 +199,11 @@ GSensitivityFit g_sensitivity_of(const Mat3& K, double seconds, std::uint64_t se
                      0.5 * std::sin(0.41 * s + 2.0));
     omega *= turning;
     if (k > 0) q = (q * so3::exp_quat(omega * dt)).normalized();
-    const Vec3 f = q.conjugate() * Vec3(0, 0, kStandardGravity);  // still centre: f = -g in the body
-    t.push_back(s_to_ns(s));
+    // In the IMU's axes: the body's rate and specific force (still centre: f = -g) turned by R^T.
+    const Vec3 f = R.transpose() * (q.conjugate() * Vec3(0, 0, kStandardGravity));
+    t.push_back(s_to_ns(s + offset_s));
     a.push_back(f);
-    w.push_back(omega + bias + K * f + Vec3(n01(rng), n01(rng), n01(rng)) * (N / std::sqrt(dt)));
+    w.push_back(R.transpose() * omega + bias + K * f + Vec3(n01(rng), n01(rng), n01(rng)) * (N / std::sqrt(dt)));
     if (k % 10 == 0) {
       OtsSample o;
       o.t_ns = s_to_ns(s);
@@ -206,7 +214,7 @@ GSensitivityFit g_sensitivity_of(const Mat3& K, double seconds, std::uint64_t se
   }
   const calib::GyroIntegral gyro(t, w);
   const auto inc = calib::orientation_increments(frames, s_to_ns(0.075));
-  return fit_g_sensitivity(gyro, inc, t, a, 0.0, Mat3::Identity());
+  return fit_g_sensitivity(gyro, inc, t, a, offset_s, R);
 }
 }  // namespace
 
@@ -225,6 +233,16 @@ TEST_CASE("fit_g_sensitivity recovers a gyro bias that follows the specific forc
         CHECK(std::abs(g.K(r, c) - K(r, c)) < 3.0 * g.K_sigma(r, c));
         CHECK(std::abs(g.K(r, c) - K(r, c)) < 0.02 * per_g);
       }
+  }
+  SECTION("through a mounting rotation and a clock offset") {
+    Mat3 K;
+    K << 0.10, 0.0, 0.05, -0.05, 0.10, 0.0, 0.0, 0.05, 0.10;
+    K *= per_g;
+    const Mat3 R = so3::exp(Vec3(0.4, -0.6, 0.9));
+    const GSensitivityFit g = g_sensitivity_of(K, 240.0, 22, 1.0, R, 0.012);
+    INFO("K [deg/s/g]\n" << g.K / per_g << "\nsigma\n" << g.K_sigma / per_g);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) CHECK(std::abs(g.K(r, c) - K(r, c)) < std::max(3.0 * g.K_sigma(r, c), 0.01 * per_g));
   }
   SECTION("none: not significant in most of ten draws, and the sigmas hold") {
     int significant = 0;

@@ -60,13 +60,15 @@ TEST_CASE("port estimate covariance matches the scatter of noisy fits", "[port]"
 
 namespace {
 // Shaft lines through a port breathing as c(t) = c0 + A n sin(w t + phase), the instrument pivoting
-// +-15 deg about two axes; perpendicular noise sigma per axis. t from 0 to `seconds` at 20 Hz.
+// +-15 deg about two axes; perpendicular noise sigma per axis. t from kT0 to kT0 + `seconds` at 20 Hz
+// (not from 0: the fit's phase reference is its first line's time).
+constexpr double kT0 = 37.3;
 template <class Estimate>
 void breathing_lines(Estimate& pe, const Vec3& c0, const Vec3& a_n, double w, double phase, double seconds,
                      double sigma, std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, sigma);
   for (int i = 0; i * 0.05 <= seconds; ++i) {
-    const double t = i * 0.05;
+    const double t = kT0 + i * 0.05;
     const Vec3 c = c0 + a_n * std::sin(w * t + phase);
     const Vec3 d = otsimu::so3::exp(Vec3(0.26 * std::sin(0.9 * t), 0.26 * std::sin(0.55 * t + 1.0), 0.0)) * Vec3::UnitY();
     Vec3 e(n(rng), n(rng), n(rng));
@@ -89,10 +91,8 @@ TEST_CASE("periodic port estimate follows a breathing port that the fixed one av
     PeriodicPortEstimate pp(w, 0.3e-3);
     breathing_lines(pp, c0, a_n, w, 0.7, 10.0, 0.0, rng);
     REQUIRE(pp.ok());
-    for (double t : {0.0, 3.3, 10.0, 12.5}) {
+    for (double t : {kT0, kT0 + 3.3, kT0 + 10.0, kT0 + 12.5})
       CHECK((pp.port(t) - (c0 + a_n * std::sin(w * t + 0.7))).norm() < 1e-9);
-      CHECK((pp.velocity(t) - a_n * w * std::cos(w * t + 0.7)).norm() < 1e-8);
-    }
     CHECK(pp.rms_residual_m() < 1e-9);
   }
   SECTION("noisy lines: errors within the covariance, far below the fixed fit's") {
@@ -101,14 +101,15 @@ TEST_CASE("periodic port estimate follows a breathing port that the fixed one av
     double z2 = 0, fixed_err2 = 0, periodic_err2 = 0;
     for (int k = 0; k < trials; ++k) {
       std::mt19937_64 rng(100 + static_cast<std::uint64_t>(k));
-      PeriodicPortEstimate pp(w, sigma);
+      // A per-line sigma a tenth of the truth: the covariance must come from the residual.
+      PeriodicPortEstimate pp(w, 0.1 * sigma);
       PortEstimate fixed(sigma);
       Timed tf{fixed};
       const double phase = 0.03 * k;
       std::mt19937_64 rng2 = rng;
       breathing_lines(pp, c0, a_n, w, phase, 10.0, sigma, rng);
       breathing_lines(tf, c0, a_n, w, phase, 10.0, sigma, rng2);
-      const double t = 10.0;  // the first hidden instant
+      const double t = kT0 + 10.0;  // the first hidden instant
       const Vec3 e = pp.port(t) - (c0 + a_n * std::sin(w * t + phase));
       z2 += e.dot(pp.covariance(t).ldlt().solve(e)) / 3.0;
       periodic_err2 += e.squaredNorm() / trials;

@@ -152,3 +152,58 @@ TEST_CASE("eskf_position sets the port at the first hidden frame and allocates n
   CHECK((pe.port_O - rig.port()).norm() < 1e-4);
   CHECK(f.diagnostics().healthy);
 }
+
+TEST_CASE("eskf_position follows a fitted breathing port from the first hidden frame without allocating",
+          "[filters][eskf_position][allocation]") {
+  const FusionCalibration cal = calibration();
+  EskfPositionOptions o = options();
+  o.constraint.port_motion_sigma_m = 2e-3;    // the Gauss-Markov fallback: not used once the sine is fitted
+  o.constraint.port_motion_period_s = 1.3;
+  EskfPositionFilter f(FilterConfig{}, o, cal);
+  const StillRig rig;  // a fixed port: the fitted sine has no amplitude
+  const TimeNs dt = 10'000'000;
+  for (int k = 0; k <= 200; ++k) {
+    const TimeNs t = k * dt;
+    f.predict(rig.imu1(t));
+    if (k % 5 == 0) f.update(rig.ots(t, true, k < 200 ? 0.2 * std::sin(0.1 * k) : 0.0));
+  }
+  REQUIRE(f.periodic_port_estimate().ok());
+  std::int64_t allocations = 0;
+  {
+    testing::AllocationCounter counter;
+    for (int k = 201; k <= 700; ++k) {
+      const TimeNs t = k * dt;
+      f.predict(rig.imu1(t));
+      f.predict(rig.imu2(t, cal));
+      if (k % 5 == 0) f.update(rig.ots(t, false, 0.0));
+      if (k == 205) {
+        // Set at the first hidden frame from the fit, at the filter's time, with its covariance
+        // (the residual motion 0).
+        const PositionEstimate pe = f.position_estimate();
+        const double ts = ns_to_s(f.estimate().t_ns);
+        CHECK(pe.port_periodic);
+        CHECK((pe.port_O - f.periodic_port_estimate().port(ts)).norm() < 1e-12);
+        CHECK((pe.cov_port - f.periodic_port_estimate().covariance(ts)).norm() < 1e-12 * pe.cov_port.norm());
+      }
+      (void)f.estimate();
+      (void)f.position_estimate();
+    }
+    allocations = counter.stop();
+  }
+  CHECK(allocations == 0);
+  PositionEstimate pe = f.position_estimate();
+  CHECK(pe.port_periodic);
+  // 2 s of lines pivoting by +-0.2 rad about one axis know the sine's amplitudes less well than a
+  // fixed port: the port within its covariance (the 99.9 % point of chi-square(3)) and 1 mm.
+  const Vec3 e = pe.port_O - rig.port();
+  INFO("port error " << e.transpose() << " m, sigma " << pe.cov_port.diagonal().cwiseSqrt().transpose());
+  CHECK(e.dot(pe.cov_port.ldlt().solve(e)) < 16.27);
+  CHECK(e.norm() < 1e-3);
+  CHECK(f.diagnostics().healthy);
+  // A port set from outside (an offline pivot fit) is a fixed one: the sine's state is dropped.
+  f.set_port(rig.port(), Mat3::Identity() * 1e-8);
+  pe = f.position_estimate();
+  CHECK_FALSE(pe.port_periodic);
+  CHECK((pe.port_O - rig.port()).norm() < 1e-15);
+  CHECK(pe.cov_port.isApprox(Mat3::Identity() * (1e-8 + 4e-6), 1e-12));
+}
