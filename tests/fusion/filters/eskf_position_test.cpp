@@ -113,6 +113,34 @@ struct StillRig {
   }
 };
 
+constexpr TimeNs kStep = 10'000'000;
+
+// Visible for 2 s: the frames pivot about the port by +-0.2 rad (only the last pose is the still one).
+void show_pivoting(EskfPositionFilter& f, const StillRig& rig) {
+  for (int k = 0; k <= 200; ++k) {
+    const TimeNs t = k * kStep;
+    f.predict(rig.imu1(t));
+    if (k % 5 == 0) f.update(rig.ots(t, true, k < 200 ? 0.2 * std::sin(0.1 * k) : 0.0));
+  }
+}
+
+// Hidden for 5 s, IMU2 only, the instrument still at its last pose; `at_step` after each step. The
+// heap allocations counted over it.
+template <class AtStep>
+std::int64_t hide_still(EskfPositionFilter& f, const StillRig& rig, const FusionCalibration& cal, AtStep at_step) {
+  testing::AllocationCounter counter;
+  for (int k = 201; k <= 700; ++k) {
+    const TimeNs t = k * kStep;
+    f.predict(rig.imu1(t));
+    f.predict(rig.imu2(t, cal));
+    if (k % 5 == 0) f.update(rig.ots(t, false, 0.0));
+    at_step(k);
+    (void)f.estimate();
+    (void)f.position_estimate();
+  }
+  return counter.stop();
+}
+
 }  // namespace
 
 TEST_CASE("eskf_position sets the port at the first hidden frame and allocates nothing per step",
@@ -121,31 +149,11 @@ TEST_CASE("eskf_position sets the port at the first hidden frame and allocates n
   EskfPositionOptions o = options();
   EskfPositionFilter f(FilterConfig{}, o, cal);
   const StillRig rig;
-  const TimeNs dt = 10'000'000;
-  // Visible: the frames pivot about the port by +-0.2 rad (only the last pose is the still one).
-  for (int k = 0; k <= 200; ++k) {
-    const TimeNs t = k * dt;
-    f.predict(rig.imu1(t));
-    if (k % 5 == 0) f.update(rig.ots(t, true, k < 200 ? 0.2 * std::sin(0.1 * k) : 0.0));
-  }
+  show_pivoting(f, rig);
   CHECK(f.port_estimate().ok());
   CHECK((f.port_estimate().port() - rig.port()).norm() < 1e-9);
   CHECK_FALSE(f.position_estimate().port_set);
-  // IMU2 only from here: the instrument still at its last pose.
-  std::int64_t allocations = 0;
-  {
-    testing::AllocationCounter counter;
-    for (int k = 201; k <= 700; ++k) {
-      const TimeNs t = k * dt;
-      f.predict(rig.imu1(t));
-      f.predict(rig.imu2(t, cal));
-      if (k % 5 == 0) f.update(rig.ots(t, false, 0.0));
-      (void)f.estimate();
-      (void)f.position_estimate();
-    }
-    allocations = counter.stop();
-  }
-  CHECK(allocations == 0);
+  CHECK(hide_still(f, rig, cal, [](int) {}) == 0);
   const PositionEstimate pe = f.position_estimate();
   CHECK(pe.port_set);
   CHECK(pe.constraint_updates > 400);
@@ -161,36 +169,19 @@ TEST_CASE("eskf_position follows a fitted breathing port from the first hidden f
   o.constraint.port_motion_period_s = 1.3;
   EskfPositionFilter f(FilterConfig{}, o, cal);
   const StillRig rig;  // a fixed port: the fitted sine has no amplitude
-  const TimeNs dt = 10'000'000;
-  for (int k = 0; k <= 200; ++k) {
-    const TimeNs t = k * dt;
-    f.predict(rig.imu1(t));
-    if (k % 5 == 0) f.update(rig.ots(t, true, k < 200 ? 0.2 * std::sin(0.1 * k) : 0.0));
-  }
+  show_pivoting(f, rig);
   REQUIRE(f.periodic_port_estimate().ok());
-  std::int64_t allocations = 0;
-  {
-    testing::AllocationCounter counter;
-    for (int k = 201; k <= 700; ++k) {
-      const TimeNs t = k * dt;
-      f.predict(rig.imu1(t));
-      f.predict(rig.imu2(t, cal));
-      if (k % 5 == 0) f.update(rig.ots(t, false, 0.0));
-      if (k == 205) {
-        // Set at the first hidden frame from the fit, at the filter's time, with its covariance
-        // (the residual motion 0).
-        const PositionEstimate pe = f.position_estimate();
-        const double ts = ns_to_s(f.estimate().t_ns);
-        CHECK(pe.port_periodic);
-        CHECK((pe.port_O - f.periodic_port_estimate().port(ts)).norm() < 1e-12);
-        CHECK((pe.cov_port - f.periodic_port_estimate().covariance(ts)).norm() < 1e-12 * pe.cov_port.norm());
-      }
-      (void)f.estimate();
-      (void)f.position_estimate();
-    }
-    allocations = counter.stop();
-  }
-  CHECK(allocations == 0);
+  const auto at_first_hidden = [&](int k) {
+    if (k != 205) return;
+    // Set at the first hidden frame from the fit, at the filter's time, with its covariance (the
+    // residual motion 0).
+    const PositionEstimate pe = f.position_estimate();
+    const double ts = ns_to_s(f.estimate().t_ns);
+    CHECK(pe.port_periodic);
+    CHECK((pe.port_O - f.periodic_port_estimate().port(ts)).norm() < 1e-12);
+    CHECK((pe.cov_port - f.periodic_port_estimate().covariance(ts)).norm() < 1e-12 * pe.cov_port.norm());
+  };
+  CHECK(hide_still(f, rig, cal, at_first_hidden) == 0);
   PositionEstimate pe = f.position_estimate();
   CHECK(pe.port_periodic);
   // 2 s of lines pivoting by +-0.2 rad about one axis know the sine's amplitudes less well than a
