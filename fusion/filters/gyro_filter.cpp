@@ -37,12 +37,25 @@ void GyroFilter::predict(const ImuSample& imu) {
   const Vec3 omega = imu.gyro_rad_s - setup_.calib.gyro_bias_I2;
   const models::RotationStep step = models::rotate_by_body_rate(run_.q_OM, setup_.R_MI2, omega, dt);
   run_.q_OM = step.q_OM;
-  // The bias is not estimated, but its error drives the orientation error: same F as the eskf.
-  // B = A J_omega_bias(s = 0) = -A (models::J_omega_bias), without the product by -I.
+  // The bias is not estimated, but its error drives the orientation error: same F as the eskf,
+  // B = A J_omega_bias(s = 0) = -A. Its covariance stays c I (reset() makes it so, each step adds
+  // q_bias I and no update touches it), so the blocks of detail::propagate_error_covariance reduce
+  // to Ptr' = Ptr + c B and Ptt' = Ptt + X + X^T + c B B^T + q_theta I with X = B Ptr^T.
   const Mat3 B = -step.A;
-  detail::propagate_error_covariance<6>(run_.P, B, (setup_.gyro_psd + setup_.gyro_rate_psd * omega.squaredNorm()) * dt, setup_.bias_psd * dt, 0.0, run_.P);
+  const double c = run_.P(3, 3);
+  const Mat3 Ptr = run_.P.topRightCorner<3, 3>();
+  const Mat3 X = B * Ptr.transpose();
+  const Mat3 BBt = B * B.transpose();
+  Mat3 Ptt = run_.P.topLeftCorner<3, 3>();
+  const double q_theta = (setup_.gyro_psd + setup_.gyro_rate_psd * omega.squaredNorm()) * dt;
+  for (int j = 0; j < 3; ++j)
+    for (int i = j; i < 3; ++i) Ptt(i, j) = Ptt(j, i) = Ptt(i, j) + X(i, j) + X(j, i) + c * BBt(i, j) + (i == j ? q_theta : 0.0);
+  run_.P.topLeftCorner<3, 3>() = Ptt;
+  run_.P.topRightCorner<3, 3>() = Ptr + c * B;
+  run_.P.bottomLeftCorner<3, 3>() = run_.P.topRightCorner<3, 3>().transpose();
+  run_.P.bottomRightCorner<3, 3>().diagonal().array() += setup_.bias_psd * dt;
   ++run_.diag.predictions;
-  if (!run_.q_OM.coeffs().allFinite() || !run_.P.allFinite()) {
+  if (!detail::all_finite(run_.q_OM.coeffs()) || !detail::all_finite(run_.P)) {
     run_.diag.healthy = false;
     ++run_.diag.numerical_repairs;
     run_.initialised = false;
