@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
+  ccache                            # compiler cache: tools/build.sh rebuilds unchanged sources from it
   libmujoco-dev libmujoco-samples   # physics (2.2.2) and the testspeed sample used by the speed benchmark
   libeigen3-dev                     # linear algebra (fusion links this alone)
   libyaml-cpp-dev                   # scenario files
