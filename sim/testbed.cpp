@@ -99,6 +99,7 @@ Testbed::Testbed(World& world) : world_(&world) {
   ids_.hand_body = world.id(mjOBJ_BODY, TestbedNames::hand_body);
   ids_.ots_mocap = m->body_mocapid[ids_.ots_body];
   ids_.hand_mocap = m->body_mocapid[ids_.hand_body];
+  ids_.marker_mocap = m->body_mocapid[ids_.marker_body];
   if (ids_.ots_mocap < 0 || ids_.hand_mocap < 0) {
     throw std::invalid_argument(model + ": bodies 'ots' and 'hand' must be mocap bodies (mocap=\"true\")");
   }
@@ -172,6 +173,20 @@ void Testbed::set_hand_position(const Vec3& p_W) {
   if (!p_W.allFinite()) throw std::invalid_argument("Testbed::set_hand_position: position must be finite");
   mjData* d = world_->mutable_data();
   for (int i = 0; i < 3; ++i) d->mocap_pos[3 * ids_.hand_mocap + i] = p_W[i];
+}
+
+void Testbed::set_marker_pose(const Quat& q_WM, const Vec3& p_WM) {
+  if (!marker_is_mocap()) {
+    throw std::logic_error("Testbed::set_marker_pose: body 'marker' of model '" + world_->name() +
+                           "' rides the stage; pose it through the joints");
+  }
+  if (!p_WM.allFinite() || !q_WM.coeffs().allFinite() || std::abs(q_WM.norm() - 1.0) > 1e-6) {
+    throw std::invalid_argument("Testbed::set_marker_pose: position must be finite and the quaternion unit; got norm " +
+                                std::to_string(q_WM.norm()));
+  }
+  mjData* d = world_->mutable_data();
+  for (int i = 0; i < 3; ++i) d->mocap_pos[3 * ids_.marker_mocap + i] = p_WM[i];
+  so3::quat_to_wxyz(q_WM.normalized(), d->mocap_quat + 4 * ids_.marker_mocap);
 }
 
 void Testbed::park_hand() { set_hand_position(hand_park_position_W()); }

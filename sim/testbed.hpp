@@ -59,6 +59,10 @@ class Testbed {
   void set_joint_state(const StageReference& state);    // qpos and qvel of the three joints
   void set_ots_pose(const OtsPose& pose);               // the OTS mocap body
   void set_hand_position(const Vec3& p_W);              // the hand mocap body (palm centre)
+  // A model whose marker is a mocap body (models/handheld.xml, models/mis.xml) is posed directly;
+  // set_marker_pose throws std::logic_error on the testbed's gimbal-carried marker.
+  bool marker_is_mocap() const noexcept { return ids_.marker_mocap >= 0; }
+  void set_marker_pose(const Quat& q_WM, const Vec3& p_WM);
   void park_hand();                                     // back to the model's parking place
 
   // The model file's poses: the default (tracking) OTS placement and the hand's parking place.
@@ -84,6 +88,7 @@ class Testbed {
     std::array<double, kStageAxisCount> servo_kv_over_kp{};
     std::array<int, 4> sphere_geom{};
     int marker_body = -1, ots_body = -1, hand_body = -1, ots_mocap = -1, hand_mocap = -1;
+    int marker_mocap = -1;  // -1: the marker rides the stage's gimbal
     int lens_left = -1, lens_right = -1, imu1 = -1, imu2 = -1, tip = -1;
     int imu1_accel_adr = -1, imu1_gyro_adr = -1, imu2_accel_adr = -1, imu2_gyro_adr = -1;  // sensordata
   };

@@ -258,6 +258,11 @@ if(TARGET otsimu)
     --out ${out}_noffmpeg.mp4)
   add_test(NAME cli.render_truncated COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_truncated.sh $<TARGET_FILE:otsimu>
     ${table4} ${CMAKE_CURRENT_BINARY_DIR}/cli_render_truncated)
+  set(trocar_hand ${PROJECT_SOURCE_DIR}/scenarios/mis/trocar_hand_tactical.yaml)
+  add_test(NAME cli.trocar_clip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/trocar_clip.sh $<TARGET_FILE:otsimu>
+    ${trocar_hand} ${CMAKE_CURRENT_BINARY_DIR}/cli_trocar_clip)
+  add_test(NAME cli.trocar_clip_late COMMAND ${expect} 2 "--clip-from 20 must lie before the window's end" -
+    -- $<TARGET_FILE:otsimu> trocar ${trocar_hand} --runs 1 --clip --clip-from 20 --out ${out}_trocar_late)
   set_tests_properties(cli.render_clip cli.render_zero_size cli.render_unwritable cli.render_missing_ffmpeg
-    cli.render_truncated PROPERTIES LABELS render)
+    cli.render_truncated cli.trocar_clip cli.trocar_clip_late PROPERTIES LABELS render)
 endif()

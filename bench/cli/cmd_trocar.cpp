@@ -4,12 +4,18 @@
 #include <string>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "bench/cli/cli_common.hpp"
 #include "bench/io/json.hpp"
 #include "bench/io/output_dir.hpp"
 #include "bench/io/recording_io.hpp"
 #include "bench/report/trocar_report.hpp"
 #include "bench/studies/trocar.hpp"
+#include "bench/studies/trocar_clip.hpp"
+#include "sim/mis_scene.hpp"
+#include "sim/render/clip.hpp"
+#include "sim/world.hpp"
 
 namespace otsimu::cli {
 
@@ -32,12 +38,61 @@ void add_trocar(Cli& cmds) {
   c.add_option("--hidden-s", "pivot replay: length of each occlusion window")->type_name("S")->check(number(0.05))->default_str("2");
   c.add_option("-o,--out", "output folder")->type_name("DIR")->required();
   flag(c, "--quiet", "no progress on stderr");
+  flag(c, "--clip", "also render one run in models/mis.xml into DIR/clip.mp4 (PNG frames without ffmpeg): "
+                    "the instrument, the hand, the true and estimated tip and port");
+  c.add_option("--clip-run", "the run the clip shows")->type_name("K")->check(integer(0))->default_str("0");
+  c.add_option("--clip-camera", "the clip's viewpoint")->type_name("VIEW")->check(choices({"side", "top", "ots"}))->default_str("side");
+  c.add_option("--clip-from", "start of the clip [s; default: 2 s before the window]")->type_name("S")->check(number(0.0));
   add_figures_option(c);
   c.footer("examples:\n  otsimu trocar scenarios/mis/trocar.yaml --out out/trocar\n"
+           "  otsimu trocar scenarios/mis/trocar_hand_tactical.yaml --clip --out out/trocar-hand\n"
            "  otsimu trocar --pivot-recording ../shared/data/pivot-poses/pivot_poses.txt --hidden-s 2 --out out/trocar-pivot");
 }
 
 namespace {
+
+// The clip's start: --clip-from, or 2 s before the window; a UsageError when it is not before the
+// window's end (checked before the study runs).
+double clip_from_s(const Args& args, const bench::TrocarScenario& s) {
+  const double end_s = s.visible_s + s.occluded_s;
+  const double from_s = args.has("clip-from") ? args.get_double("clip-from") : std::max(0.0, s.visible_s - 2.0);
+  if (!(from_s < end_s))
+    throw UsageError("otsimu trocar: --clip-from " + args.get("clip-from") + " must lie before the window's end (" +
+                     fmt::format("{:g}", end_s) + " s)");
+  return from_s;
+}
+
+// One run of the study again, its constrained filter's states drawn over the MIS model.
+void write_trocar_clip(const Args& args, const bench::TrocarScenario& s, const std::filesystem::path& out) {
+  const auto run = static_cast<std::uint64_t>(args.get_int("clip-run"));
+  const double end_s = s.visible_s + s.occluded_s;
+  const double from_s = clip_from_s(args, s);
+  const TruthTrajectory truth = bench::trocar_truth(s);
+  std::vector<bench::TrocarState> states;
+  (void)bench::run_trocar_once(s, truth, run, &states);
+  const sim::World world = sim::World::load(sim::default_mis_model_path());
+  render::ClipOptions o;
+  o.render.camera = render::parse_camera_view(args.get("clip-camera"));
+  o.render.filter_name = "eskf_trocar";
+  {
+    sim::World probe = world.clone();
+    const sim::Testbed mis(probe);
+    for (const sim::HandWaypoint& w : bench::trocar_hand(s, mis)) o.render.scene.hand.push_back(w);
+  }
+  const std::vector<TimeNs> times = render::clip_frame_times(s_to_ns(from_s), s_to_ns(end_s), o.fps, 1.0, truth.dt_ns);
+  const std::vector<render::ClipFrame> frames = bench::trocar_clip_frames(s, truth, states, times);
+  Progress progress("clip " + out.filename().string(), static_cast<int>(frames.size()), args.flag("quiet"), "frames");
+  render::ClipHooks hooks;
+  hooks.progress = [&](std::size_t done, std::size_t) { progress.update(static_cast<int>(done)); };
+  hooks.cancel = [] { return interrupted(); };
+  try {
+    const render::ClipResult r = render::render_clip(world, frames, o, out, hooks);
+    progress.finish();
+    if (!args.flag("quiet")) std::cerr << r.status << "\n";
+  } catch (const render::ClipCancelled&) {
+    throw Interrupted{};
+  }
+}
 
 int run_pivot_replay(const Args& args) {
   const std::string file = args.get("pivot-recording");
@@ -64,6 +119,7 @@ int run_trocar(const Args& args) {
   const std::string file = args.get("SCENARIO");
   Json effective = Json::object();
   const bench::TrocarScenario s = bench::load_trocar_scenario(file, &effective);
+  if (args.flag("clip")) (void)clip_from_s(args, s);
   const int runs = args.has("runs") ? static_cast<int>(args.get_int("runs")) : s.runs;
   const int threads = static_cast<int>(args.get_int("threads"));
   Progress progress("trocar " + file, runs, args.flag("quiet"));
@@ -77,6 +133,7 @@ int run_trocar(const Args& args) {
   write_text_file(out.file("summary.json"), json_pretty(summary) + "\n");
   write_text_file(out.file("runs.csv"), bench::trocar_runs_csv(study));
   bench::trocar_plot(study, out.file("tip_error" + plot::figure_extension(figures)), figures);
+  if (args.flag("clip")) write_trocar_clip(args, s, out.file("clip.mp4"));
   if (interrupted()) throw Interrupted{};
   out.commit();
   std::cout << bench::trocar_table(summary);

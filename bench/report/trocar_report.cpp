@@ -76,11 +76,17 @@ Json trocar_summary(const TrocarStudy& st, const std::string& source, const Json
   j["runs"] = st.runs.size();
   j["visible_s"] = st.scenario.visible_s;
   j["occluded_s"] = st.scenario.occluded_s;
+  const bool hand = st.scenario.occluder == TrocarScenario::Occluder::kHand;
+  j["occluder"] = hand ? "hand" : "scheduled";
   Json methods = Json::object();
   for (int m = 0; m < kTrocarMethods; ++m) methods[kTrocarMethodNames[m]] = method_summary(st, m);
   j["methods"] = methods;
   std::vector<double> port, port_sigma, port_nees, depth;
+  double window_frames = 0, window_hidden = 0, outside_hidden = 0;
   for (const TrocarRun& r : st.runs) {
+    window_frames += r.window_frames;
+    window_hidden += r.window_hidden;
+    outside_hidden += r.outside_hidden;
     port.push_back(r.port_err_m * 1e3);
     port_sigma.push_back(r.port_sigma_m * 1e3);
     port_nees.push_back(r.port_nees);
@@ -91,6 +97,10 @@ Json trocar_summary(const TrocarStudy& st, const std::string& source, const Json
   j["port_predicted_sigma_mm"] = num(rms(port_sigma));
   j["port_nees"] = num(mean(port_nees));
   j["depth_change_over_window_mm"] = num(mean(depth));
+  // How the window was hidden: all of it when scheduled; by line of sight with the hand.
+  const double n_runs = std::max<double>(1.0, static_cast<double>(st.runs.size()));
+  j["window_hidden_fraction"] = num(window_frames > 0 ? window_hidden / window_frames : kNaN);
+  j["hidden_frames_outside_window"] = outside_hidden / n_runs;
   const Json& c = methods["constrained"];
   Json t = Json::object();
   const double end = c["tip_end_rms_mm"].is_number() ? c["tip_end_rms_mm"].get<double>() : kNaN;
@@ -107,8 +117,12 @@ Json trocar_summary(const TrocarStudy& st, const std::string& source, const Json
 
 std::string trocar_table(const Json& s) {
   std::ostringstream os;
-  os << fmt::format("trocar: {} runs, {:.1f} s visible then {:.1f} s occluded\n", s["runs"].get<int>(),
-                    s["visible_s"].get<double>(), s["occluded_s"].get<double>());
+  os << fmt::format("trocar: {} runs, {:.1f} s visible then {:.1f} s occluded ({})\n", s["runs"].get<int>(),
+                    s["visible_s"].get<double>(), s["occluded_s"].get<double>(),
+                    s.value("occluder", "scheduled") == "hand" ? "by the surgeon's hand, line of sight" : "scheduled");
+  if (s.value("occluder", "scheduled") == "hand")
+    os << fmt::format("line of sight: {:.1f} % of the window's OTS frames hidden, {:.1f} hidden frames per run outside it\n",
+                      100.0 * s["window_hidden_fraction"].get<double>(), s["hidden_frames_outside_window"].get<double>());
   os << fmt::format("{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>9} {:>9}\n", "method", "end RMS", "end p95",
                     "win RMS", "win p95", "pred 1s", "NEES end", "orient");
   os << fmt::format("{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>9} {:>9}\n", "", "[mm]", "[mm]", "[mm]", "[mm]",

@@ -14,18 +14,21 @@
 #include "fusion/filters/eskf.hpp"
 #include "fusion/filters/eskf_position.hpp"
 #include "fusion/so3.hpp"
+#include "sim/mis_scene.hpp"
 #include "sim/sensors/ots_model.hpp"
 #include "sim/sensors/stream.hpp"
+#include "sim/world.hpp"
 
 namespace otsimu::bench {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The OTS keys as the bench reads them, and the scene's one occlusion window.
+// The OTS keys as the bench reads them, and the scene's one occlusion window when it is scheduled
+// (the hand hides the marker by line of sight instead).
 sensors::OtsParams trocar_ots_params(const TrocarScenario& s) {
   sensors::OtsParams p = ots_params(s.ots);
-  p.occlusion.windows.push_back({s.visible_s, s.visible_s + s.occluded_s});
+  if (s.occluder == TrocarScenario::Occluder::kScheduled) p.occlusion.windows.push_back({s.visible_s, s.visible_s + s.occluded_s});
   return p;
 }
 
@@ -115,7 +118,27 @@ sensors::MisScene mis_scene(const TrocarScenario& s) {
   return m;
 }
 
-TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth, std::uint64_t run) {
+std::vector<sim::HandWaypoint> trocar_hand(const TrocarScenario& s, const sim::Testbed& mis) {
+  if (s.occluder != TrocarScenario::Occluder::kHand) return {};
+  sim::MisHandPass pass;
+  pass.t_in_s = s.visible_s;
+  pass.t_out_s = s.visible_s + s.occluded_s;
+  return sim::mis_hand_waypoints(mis_scene(s), pass, mis.model_ots_pose(), 10'000'000, mis.hand_park_position_W());
+}
+
+TruthTrajectory trocar_truth(const TrocarScenario& s) {
+  const sensors::MisScene scene = mis_scene(s);
+  TruthTrajectory truth = sensors::make_mis_trajectory(scene, s.visible_s + s.occluded_s + 0.1);
+  if (s.occluder == TrocarScenario::Occluder::kHand) {
+    sim::World world = sim::World::load(sim::default_mis_model_path());
+    sim::Testbed mis(world);
+    sim::mark_mis_line_of_sight(truth, scene, mis, trocar_hand(s, mis), 5'000'000);
+  }
+  return truth;
+}
+
+TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth, std::uint64_t run,
+                          std::vector<TrocarState>* states) {
   const sensors::MisScene scene = mis_scene(s);
   sensors::SensorSuiteParams params;
   params.imu1 = s.imu;
@@ -144,7 +167,7 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
   const TimeNs t_occ = s_to_ns(s.visible_s), t_end = s_to_ns(s.visible_s + s.occluded_s);
   const Vec3 u_M(0, 0, -1), t_M = scene.rig.p_MT_M;
   OtsSample last_visible;
-  bool have_visible = false, frozen = false;
+  bool have_visible = false, frozen = false, last_seen = false;
   TimeNs t_frozen = 0;
   Vec3 c_frozen = Vec3::Zero();
   double depth_last = 0.0;
@@ -175,6 +198,11 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
         dint.predict(imu);
         eskf.predict(imu);
         if (imu.imu == ImuId::I2 && imu.t_ns > t_occ && imu.t_ns <= t_end) record(imu);
+        if (states && imu.imu == ImuId::I2) {
+          const FilterEstimate e = con.estimate();
+          const PositionEstimate pe = con.position_estimate();
+          states->push_back({imu.t_ns, e.q_OM, e.p_OT_O, pe.port_set, pe.port_O, last_seen});
+        }
       },
       [&](const OtsSample& ots) {
         const bool port_was_set = con.port_set();
@@ -190,6 +218,11 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
           out.port_sigma_m = std::sqrt(pe.cov_port.trace());
           out.port_nees = tip_nees(e, pe.cov_port);
         }
+        last_seen = ots.visible;
+        const bool in_window = ots.t_ns >= t_occ && ots.t_ns < t_end;
+        out.window_frames += in_window;
+        out.window_hidden += in_window && !ots.visible;
+        out.outside_hidden += !in_window && have_visible && !ots.visible;
         if (ots.visible) {
           const Quat q = ots.q_OM.normalized();
           port.add_line(ots.p_OM_O + q * t_M, q * u_M);
@@ -218,8 +251,7 @@ TrocarStudy run_trocar(const TrocarScenario& s, int runs, int threads, const std
                        const std::function<bool()>& stop) {
   TrocarStudy study;
   study.scenario = s;
-  const sensors::MisScene scene = mis_scene(s);
-  const TruthTrajectory truth = sensors::make_mis_trajectory(scene, s.visible_s + s.occluded_s + 0.1);
+  const TruthTrajectory truth = trocar_truth(s);
   study.runs.resize(static_cast<std::size_t>(runs));
   parallel_runs(
       runs, threads,

@@ -24,6 +24,8 @@
 #include "fusion/types.hpp"
 #include "sim/sensors/imu_model.hpp"
 #include "sim/sensors/mis_motion.hpp"
+#include "sim/testbed.hpp"
+#include "sim/truth_recorder.hpp"
 
 namespace otsimu::bench {
 
@@ -89,10 +91,17 @@ struct TrocarFilterSpec {
 };
 
 struct TrocarScenario {
+  // What hides the marker from visible_s to visible_s + occluded_s: `scheduled`, the OTS reports
+  // nothing then; or `hand`, the surgeon's other hand passes in front of the marker in
+  // models/mis.xml and the OTS loses it by line of sight (sim/mis_scene.hpp).
+  enum class Occluder { kScheduled, kHand };
+  static constexpr std::pair<std::string_view, Occluder> kOccluderNames[] = {{"scheduled", Occluder::kScheduled},
+                                                                            {"hand", Occluder::kHand}};
   std::uint64_t seed = 1;
   int runs = 20;
   double visible_s = 10.0;
   double occluded_s = 5.0;
+  Occluder occluder = Occluder::kScheduled;
   double target_end_rms_mm = 1.0;  // the target for the constrained tip at the window's end
   double target_port_mm = 0.5;     // and for the port after the visible phase
   TrocarSceneSpec scene;
@@ -106,6 +115,7 @@ struct TrocarScenario {
     a->Visit(OTSIMU_NVP(runs).in(Range::between(1, 100000)));
     a->Visit(OTSIMU_NVP(visible_s).in(Range::between(1, 600)));
     a->Visit(OTSIMU_NVP(occluded_s).in(Range::between(0.1, 600)));
+    a->Visit(OTSIMU_NVP(occluder).names(kOccluderNames));
     a->Visit(OTSIMU_NVP(target_end_rms_mm).in(Range::positive()));
     a->Visit(OTSIMU_NVP(target_port_mm).in(Range::positive()));
     a->Visit(OTSIMU_NVP(scene));
@@ -140,6 +150,19 @@ struct TrocarRun {
   double port_sigma_m = std::numeric_limits<double>::quiet_NaN();
   double port_nees = std::numeric_limits<double>::quiet_NaN();
   double depth_change_m = 0.0;    // |depth(end) - depth(last visible)|: what depth_frozen misses
+  // OTS frames in [visible_s, visible_s + occluded_s), those of them hidden, and hidden frames
+  // outside it (line of sight, with the hand: its slide in and out, the instrument's own parts).
+  int window_frames = 0, window_hidden = 0, outside_hidden = 0;
+};
+
+// The state of the constrained filter at one IMU2 sample, for clips (run_trocar_once's `states`).
+struct TrocarState {
+  TimeNs t_ns = 0;
+  Quat q_OM = Quat::Identity();
+  Vec3 tip_O = Vec3::Zero();
+  bool port_set = false;
+  Vec3 port_O = Vec3::Zero();
+  bool visible = false;  // the OTS's last frame saw the marker
 };
 
 struct TrocarStudy {
@@ -148,7 +171,16 @@ struct TrocarStudy {
   std::vector<TrocarRun> runs;
 };
 
-TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth, std::uint64_t run);
+// The scene's truth (analytic, sensors::make_mis_trajectory) over the study's span; with the hand
+// as occluder, each sample's sphere_visible_mask from models/mis.xml's line of sight.
+TruthTrajectory trocar_truth(const TrocarScenario& s);
+// The hand's pass for the scenario (in front of the marker over the window), in models/mis.xml's
+// world for the OTS where the model puts it; empty for a scheduled window.
+std::vector<sim::HandWaypoint> trocar_hand(const TrocarScenario& s, const sim::Testbed& mis);
+
+// `states`, when given, receives the constrained filter's state at every IMU2 sample.
+TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth, std::uint64_t run,
+                          std::vector<TrocarState>* states = nullptr);
 TrocarStudy run_trocar(const TrocarScenario& s, int runs, int threads,
                        const std::function<void(int, int)>& progress = {}, const std::function<bool()>& stop = {});
 

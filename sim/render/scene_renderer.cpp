@@ -38,7 +38,7 @@ std::string time_text(TimeNs t_ns) { return fmt("t = %.6f s", ns_to_s(t_ns)); }
 bool is_unit_quat(const Quat& q) { return q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-6; }
 
 // Margin of the scene geom buffer over the model's geoms: the overlays add 8 rays, 4 ghost
-// spheres, a shaft, two tip markers and a connector.
+// spheres, a shaft, two tip markers, a connector and the estimated port.
 constexpr int kOverlayGeoms = 32;
 
 // Palette (linear RGBA).
@@ -46,6 +46,7 @@ constexpr float kSeen[4] = {0.10f, 0.90f, 0.20f, 1.0f};
 constexpr float kBlocked[4] = {0.95f, 0.10f, 0.10f, 1.0f};
 constexpr float kGhost[4] = {0.25f, 0.75f, 1.00f, 0.40f};
 constexpr float kGhostTip[4] = {0.25f, 0.75f, 1.00f, 0.85f};
+constexpr float kPortEstimate[4] = {1.00f, 0.55f, 0.10f, 0.90f};
 constexpr float kTrueTip[4] = {1.00f, 1.00f, 1.00f, 1.0f};
 constexpr float kTipError[4] = {1.00f, 0.85f, 0.10f, 1.0f};
 
@@ -219,6 +220,7 @@ struct SceneRenderer::Impl {
   Vec3 hand_park_W;
   sim::OtsPose ots_default;
   int ots_camera = -1;
+  int port_mocap = -1;  // models/mis.xml's trocar port
   double sphere_radius = 0.00575;
   OffscreenContext gl;
   mjvScene scn{};
@@ -250,8 +252,9 @@ SceneRenderer::Impl::Impl(const sim::World& source, const RenderOptions& options
   rig = testbed.rig_geometry();
   hand_park_W = testbed.hand_park_position_W();
   ots_default = opt.scene.ots.value_or(testbed.model_ots_pose());
-  (void)gimbal_of(testbed);  // fail now for a model the renderer cannot pose
+  if (!testbed.marker_is_mocap()) (void)gimbal_of(testbed);  // fail now for a model the renderer cannot pose
   mjModel* m = world.mutable_model();
+  if (const int port = mj_name2id(m, mjOBJ_BODY, "port"); port >= 0) port_mocap = m->body_mocapid[port];
   sphere_radius = m->geom_size[3 * testbed.ids().sphere_geom[0]];
   if (opt.camera == CameraView::kOts) {
     ots_camera = mj_name2id(m, mjOBJ_CAMERA, "ots_view");
@@ -328,7 +331,18 @@ void SceneRenderer::Impl::pose(const ClipFrame& frame) {
   }
   testbed.set_ots_pose(ots);
   testbed.set_hand_position(sim::hand_position_at(opt.scene.hand, frame.t_ns, hand_park_W));
-  testbed.set_joint_state(joint_angles_from_truth(testbed, truth, ots));
+  if (testbed.marker_is_mocap()) {
+    if (!is_unit_quat(truth.q_OM)) {
+      throw std::invalid_argument("truth at " + time_text(truth.t_ns) + ": q_OM must be a finite unit quaternion");
+    }
+    testbed.set_marker_pose(ots.q_WO * truth.q_OM, ots.p_WO_W + ots.q_WO * truth.p_OM_O);
+  } else {
+    testbed.set_joint_state(joint_angles_from_truth(testbed, truth, ots));
+  }
+  if (port_mocap >= 0 && frame.port_O && frame.port_O->allFinite()) {
+    const Vec3 p_W = ots.p_WO_W + ots.q_WO * *frame.port_O;
+    for (int i = 0; i < 3; ++i) world.mutable_data()->mocap_pos[3 * port_mocap + i] = p_W[i];
+  }
   world.forward();
   ots_now = testbed.ots_pose();
 
@@ -459,7 +473,10 @@ void SceneRenderer::Impl::add_overlays(const ClipFrame& frame) {
     const Vec3 minus_dtheta_O = so3::log(Quat(frame.q_OM_est * q_OM_true.conjugate()));
     const Quat q_OM_drawn = so3::exp_quat(opt.ghost_error_gain * minus_dtheta_O) * q_OM_true;
     const Quat q_WM_drawn = ots_now.q_WO * q_OM_drawn;
-    const Vec3 p_WM = vec3(d->xpos + 3 * ids.marker_body);
+    // Through the estimated tip when the filter has one (its offset then is the position error).
+    const Vec3 p_WM = frame.tip_O_est && frame.tip_O_est->allFinite()
+                          ? Vec3(ots_now.p_WO_W + ots_now.q_WO * *frame.tip_O_est - q_WM_drawn * rig.p_MT_M)
+                          : vec3(d->xpos + 3 * ids.marker_body);
     for (const Vec3& c_M : rig.sphere_centres_M) sphere(p_WM + q_WM_drawn * c_M, 1.35 * sphere_radius, kGhost, 0.3f);
     const Vec3 tip_ghost = p_WM + q_WM_drawn * rig.p_MT_M;
     connector(mjGEOM_CAPSULE, 0.0055, p_WM, tip_ghost, kGhost, 0.3f);
@@ -467,6 +484,9 @@ void SceneRenderer::Impl::add_overlays(const ClipFrame& frame) {
     const Vec3 tip_true = vec3(d->site_xpos + 3 * ids.tip);
     sphere(tip_true, 0.003, kTrueTip, 0.5f);
     if ((tip_true - tip_ghost).norm() > 1e-4) connector(mjGEOM_LINE, line_px, tip_true, tip_ghost, kTipError, 1.0f);
+  }
+  if (opt.show_estimate && frame.port_O_est && frame.port_O_est->allFinite()) {
+    sphere(ots_now.p_WO_W + ots_now.q_WO * *frame.port_O_est, 0.009, kPortEstimate, 0.5f);
   }
 }
 
@@ -492,6 +512,10 @@ void SceneRenderer::Impl::draw_text(const ClipFrame& frame) {
     left = "time\nOTS\nin sight\nfilter\norient. error\ntip error";
     right = fmt("%.3f s", ns_to_s(frame.t_ns)) + "\n" + (frame.visible ? "visible" : "OCCLUDED") + "\n" + spheres +
             " spheres\n" + filter + "\n" + value(frame.error_deg, "deg") + "\n" + value(frame.tip_error_mm, "mm");
+    if (frame.port_O_est) {
+      left += "\nport error";
+      right += "\n" + value(frame.port_error_mm, "mm");
+    }
     if (frame.has_estimate && !estimate_finite) {
       left += "\nestimate";
       right += "\nnot finite";

@@ -6,8 +6,10 @@
 // How a frame is posed (no physics is re-run): the platter joint takes truth.stage_angle_rad; the
 // two cradle joints are solved in closed form from R_WM = R_WO R_OM (R_WO: the OTS pose of the
 // SceneSchedule at the frame's time), which is exact for the testbed's gimbal (stage about z, then
-// roll about x, then pitch about y, all through one centre); the OTS and hand mocap bodies are
-// placed from the schedule; then mj_forward. A frame therefore shows exactly the truth the filter
+// roll about x, then pitch about y, all through one centre); a model whose marker is a mocap body
+// (models/handheld.xml, models/mis.xml) has it placed at the truth's pose instead; the OTS and
+// hand mocap bodies are placed from the schedule (and the port of models/mis.xml from the
+// frame); then mj_forward. A frame therefore shows exactly the truth the filter
 // was scored against, frames can be drawn in any order, and truth recorded elsewhere (or loaded
 // from truth.csv) renders the same. The marker position that results is checked against
 // truth.p_OM_O, which catches a schedule (OTS pose) different from the one the truth was recorded
@@ -47,6 +49,14 @@ struct ClipFrame {
   bool visible = true;          // the OTS reported the marker (its last frame at or before t_ns)
   double error_deg = std::numeric_limits<double>::quiet_NaN();     // shown as given (bench metrics)
   double tip_error_mm = std::numeric_limits<double>::quiet_NaN();  // shown as given
+  // A position filter's tip (in O): the ghost is drawn through it instead of from the true
+  // marker origin, so its offset is the position error.
+  std::optional<Vec3> tip_O_est;
+  // The trocar port (models/mis.xml): the true one places the model's mocap body 'port'; the
+  // estimated one is drawn as an orange sphere, its error shown as given.
+  std::optional<Vec3> port_O;
+  std::optional<Vec3> port_O_est;
+  double port_error_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Where the mocap bodies stand over time: the same fields and meaning as sim::TruthRecordOptions,

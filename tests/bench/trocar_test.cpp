@@ -3,6 +3,7 @@
 // and the pivot recording replayed with occlusion windows.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "bench/io/recording_io.hpp"
 #include "bench/report/trocar_report.hpp"
 #include "bench/scenario/yaml_strict.hpp"
+#include "bench/eval/runner.hpp"
 #include "bench/studies/trocar.hpp"
 #include "fusion/filters/chi2.hpp"
 
@@ -69,6 +71,53 @@ TEST_CASE("trocar breathing port followed as a fitted sine is better than as a G
   for (const TrocarRun& r : st.runs) nees += r.methods[0].nees.back() / runs;
   CHECK(nees > chi2_quantile(0.005, 3 * runs) / runs);
   CHECK(nees < chi2_quantile(0.995, 3 * runs) / runs);
+}
+
+TEST_CASE("trocar hand occluder hides the window by line of sight and the filter holds the tip", "[trocar]") {
+  const TrocarScenario s = load_trocar_scenario(kScenarios / "trocar_hand_tactical.yaml");
+  REQUIRE(s.occluder == TrocarScenario::Occluder::kHand);
+  const int runs = 4;
+  const TrocarStudy st = run_trocar(s, runs, 2);
+  for (const TrocarRun& r : st.runs) {
+    CHECK(r.window_frames == 100);  // 5 s at 20 Hz
+    CHECK(r.window_hidden == r.window_frames);
+    // The slide in and out (0.3 s each) hides a few frames beside the window, not many.
+    CHECK(r.outside_hidden > 0);
+    CHECK(r.outside_hidden < 12);
+    CHECK(r.port_err_m < 0.5e-3);
+  }
+  CHECK(end_rms(st, 0) < 1e-3);
+  CHECK(end_rms(st, 0) < end_rms(st, 1) / 5.0);
+  const Json summary = trocar_summary(st, "trocar_hand_tactical.yaml", Json::object());
+  CHECK(summary["occluder"] == "hand");
+  CHECK(summary["window_hidden_fraction"].get<double>() == 1.0);
+  CHECK(trocar_table(summary).find("line of sight") != std::string::npos);
+
+  // A scheduled window hides exactly the window.
+  TrocarScenario sched = s;
+  sched.occluder = TrocarScenario::Occluder::kScheduled;
+  const TrocarRun r = run_trocar_once(sched, trocar_truth(sched), 0);
+  CHECK(r.window_hidden == r.window_frames);
+  CHECK(r.outside_hidden == 0);
+}
+
+TEST_CASE("trocar clip states follow the constrained filter at every IMU2 sample", "[trocar]") {
+  const TrocarScenario s = load_trocar_scenario(kScenarios / "trocar_hand_tactical.yaml");
+  const TruthTrajectory truth = trocar_truth(s);
+  std::vector<TrocarState> states;
+  const TrocarRun r = run_trocar_once(s, truth, 0, &states);
+  REQUIRE(states.size() > 1500);  // 15.1 s at 100 Hz
+  // The state at the window's end is the one the tip trace ends with.
+  const TimeNs t_end = s_to_ns(s.visible_s + s.occluded_s);
+  const auto it = std::find_if(states.begin(), states.end(), [&](const TrocarState& x) { return x.t_ns >= t_end; });
+  REQUIRE(it != states.end());
+  const TrocarState& end = *it;
+  CHECK_FALSE(end.visible);
+  CHECK(end.port_set);
+  const double tip_err = (end.tip_O - truth_on_grid(truth, end.t_ns).p_OT_O).norm();
+  CHECK(tip_err < 2e-3);
+  CHECK(tip_err == Approx(r.methods[0].err_m.back()).margin(1e-9));
+  CHECK(states.front().t_ns < states.back().t_ns);
 }
 
 TEST_CASE("trocar scenario is read strictly", "[trocar]") {

@@ -1,13 +1,16 @@
 // Offscreen rendering of the testbed: headless context, posing from the truth, overlays, and the
-// OTS camera's view of an occluded marker.
+// OTS camera's view of an occluded marker; and of the MIS scene (models/mis.xml), whose marker is
+// a mocap body.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <set>
 
 #include "fusion/so3.hpp"
+#include "sim/mis_scene.hpp"
 #include "sim/render/offscreen_context.hpp"
 #include "sim/render/scene_renderer.hpp"
 #include "sim/testbed.hpp"
@@ -321,4 +324,39 @@ TEST_CASE("A clip's scene is the truth's scene: the hand and lines of sight agre
   // The sweep did hide spheres for part of the time, so the comparison meant something.
   CHECK(partly >= 3);
   CHECK(partly <= 27);
+}
+
+TEST_CASE("The MIS scene renders from its mocap marker: hand, tip ghost and port", "[render][mis]") {
+  headless();
+  sim::World w = sim::World::load(sim::default_mis_model_path());
+  const sensors::MisScene sc;
+  const TruthTrajectory truth = sensors::make_mis_trajectory(sc, 1.0);
+  ClipFrame f = frame_at(truth, 500'000'000);
+  f.port_O = sensors::mis_state(sc, 0.5).port_O;
+  RenderOptions o = plain(CameraView::kSide, 320, 240);
+  o.show_estimate = true;
+  {
+    SceneRenderer r(w, o);
+    const RgbImage on_truth = r.render(f);
+    // The marker stands where the truth puts it (the renderer checks p_OM_O to 0.1 mm), seen whole.
+    CHECK(r.line_of_sight().both() == 0xF);
+    f.tip_O_est = f.truth.p_OT_O + Vec3(0.03, 0, 0);
+    CHECK(count_differing_pixels(on_truth, r.render(f)) > 20);
+    const auto orange = [](const std::uint8_t* p) { return p[0] > 200 && p[1] > 90 && p[1] < 180 && p[2] < 80; };
+    const RgbImage no_port = r.render(f);
+    f.port_O_est = *f.port_O + Vec3(0, -0.01, 0);
+    f.port_error_mm = 10.0;
+    const RgbImage with_port = r.render(f);
+    // The estimated port, 9 mm across about 1.3 m away, is a few orange pixels more.
+    CHECK(count_if_pixel(with_port, orange) > count_if_pixel(no_port, orange));
+    CHECK(count_differing_pixels(no_port, with_port) > 3);
+  }
+  sim::MisHandPass pass;
+  pass.t_in_s = 0.2;
+  pass.t_out_s = 0.8;
+  const sim::Testbed mis(w);
+  o.scene.hand = sim::mis_hand_waypoints(sc, pass, mis.model_ots_pose(), 10'000'000, mis.hand_park_position_W());
+  SceneRenderer r(w, o);
+  r.render(f);
+  CHECK(std::popcount(r.line_of_sight().both()) < 3);
 }
