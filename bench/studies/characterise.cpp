@@ -403,7 +403,9 @@ void fit_gyro_high_frequency(Characterisation& c, std::span<const TimeNs> t, std
 }
 
 // Offset, mounting, gyro scale and the OTS noise's growth, from the motion after the rest.
+// t, gyro, accel: IMU2's readings (all of them) from `stream`.
 void fit_motion(Characterisation& c, const Recording& rec, const sensors::SampleStream& stream, TimeNs rest_end,
+                const std::vector<TimeNs>& t, const std::vector<Vec3>& gyro, const std::vector<Vec3>& accel,
                 const CharacteriseSettings& set) {
   std::vector<OtsSample> still;
   for (const OtsSample& o : stream.ots)
@@ -421,9 +423,9 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
   // the offset needs the marker to turn: an RMS rate (less the rest's bias) above min_excitation.
   double sq = 0;
   std::size_t nq = 0;
-  for (const ImuSample& x : stream.imu)
-    if (x.imu == ImuId::I2 && x.t_ns > rest_end) {
-      sq += (x.gyro_rad_s - c.imu2.gyro.turn_on_bias).squaredNorm();
+  for (std::size_t k = 0; k < t.size(); ++k)
+    if (t[k] > rest_end) {
+      sq += (gyro[k] - c.imu2.gyro.turn_on_bias).squaredNorm();
       ++nq;
     }
   c.rms_rate_rad_s = nq > 0 ? std::sqrt(sq / static_cast<double>(nq)) : 0.0;
@@ -446,14 +448,6 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
     warn(c, "imu2.clock_offset_ms " + why + "; left out of the fragment");
   }
   {
-    std::vector<TimeNs> t;
-    std::vector<Vec3> w, a;
-    for (const ImuSample& x : stream.imu)
-      if (x.imu == ImuId::I2) {
-        t.push_back(x.t_ns);
-        w.push_back(x.gyro_rad_s);
-        a.push_back(x.accel_m_s2);
-      }
     std::vector<OtsSample> seen;
     for (const OtsSample& o : stream.ots)
       if (o.visible && o.t_ns >= rest_end) seen.push_back(o);
@@ -466,10 +460,10 @@ void fit_motion(Characterisation& c, const Recording& rec, const sensors::Sample
       std::vector<double> grid;
       for (int i = 0; i < set.offset_curve_points; ++i)
         grid.push_back(centre + set.offset_curve_half_width_s * (2.0 * i / (set.offset_curve_points - 1) - 1.0));
-      const calib::GyroIntegral integral(t, w);
+      const calib::GyroIntegral integral(t, gyro);
       c.offset_cost = ch::time_offset_cost(integral, inc, grid, ms.fit);
       fit_disagreement(c, integral, inc, set);
-      fit_g_sensitivity(c, integral, inc, t, a, set);
+      fit_g_sensitivity(c, integral, inc, t, accel, set);
     }
   }
 
@@ -616,7 +610,7 @@ Characterisation characterise(const Recording& rec, const CharacteriseSettings& 
   }
 
   fit_gyro_high_frequency(c, t, gyro, rec.t0_ns, rest_end, movement);
-  fit_motion(c, rec, stream, rest_end, set);
+  fit_motion(c, rec, stream, rest_end, t, gyro, accel, set);
   if (c.ots_growth && c.ots_growth->line.chi2_per_dof > 4)
     warn(c, fmt::format("the OTS noise's line sigma0 (1 + c |w|) fits its points poorly (chi-square per degree of "
                         "freedom {:.1f}; the rest's frame-to-frame noise {:.4f} deg): see plots/characterise",

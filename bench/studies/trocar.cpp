@@ -159,8 +159,6 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
   EskfPositionFilter con(cfg, trocar_filter_options(s, scene, true), cal);
   EskfPositionFilter dint(cfg, trocar_filter_options(s, scene, false), cal);
   EskfFilter eskf(cfg, cal);
-  characterisation::PortEstimate port(std::sqrt(std::pow(cfg.noise.ots_position_sigma_m, 2) +
-                                                std::pow(cfg.noise.ots_orientation_sigma_rad * 0.25, 2)));
 
   TrocarRun out;
   out.run = run;
@@ -224,13 +222,12 @@ TrocarRun run_trocar_once(const TrocarScenario& s, const TruthTrajectory& truth,
         out.window_hidden += in_window && !ots.visible;
         out.outside_hidden += !in_window && have_visible && !ots.visible;
         if (ots.visible) {
-          const Quat q = ots.q_OM.normalized();
-          port.add_line(ots.p_OM_O + q * t_M, q * u_M);
           last_visible = ots;
           have_visible = true;
         } else if (!frozen && have_visible && ots.t_ns >= t_occ) {
-          // Depth frozen at the last visible frame: tip = port + d * depth_last.
-          c_frozen = port.port();
+          // Depth frozen at the last visible frame: tip = port + d * depth_last, the port the
+          // least squares of the shaft lines seen (the constrained filter's own).
+          c_frozen = con.port_estimate().port();
           const Quat q = last_visible.q_OM.normalized();
           depth_last = (last_visible.p_OM_O + q * t_M - c_frozen).dot(q * u_M);
           t_frozen = last_visible.t_ns;
