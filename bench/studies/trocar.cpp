@@ -20,6 +20,26 @@
 #include "sim/world.hpp"
 
 namespace otsimu::bench {
+
+// The error of the gravity direction IMU1's accelerometer gives (Eq. 1-2) when its scale and
+// misalignment errors are not calibrated, across gravity: with n = R_OI1^T gravity_dir_O in IMU1's
+// axes, the reading (I + S)(I + M) g0 n errs by (S + M) g0 n, whose axis i has the variance
+// d_i = s_i^2 n_i^2 + m^2 (1 - n_i^2) (independent entries, fixed parts counted as spread); the
+// direction's error is its part across n over g0: P (R_OI1 diag(d) R_OI1^T) P, P = I - n_O n_O^T.
+Mat3 gravity_dir_covariance(const sensors::TriadErrors& accel, const Quat& q_OI1, const Vec3& gravity_dir_O) {
+  const Mat3 R_OI1 = q_OI1.toRotationMatrix();
+  const Vec3 n_O = gravity_dir_O.normalized(), n = R_OI1.transpose() * n_O;
+  const Mat3 Mf = accel.fixed_misalignment();
+  const double m2 = Mf.squaredNorm() / 6.0 + accel.misalignment_sigma_rad * accel.misalignment_sigma_rad;
+  Vec3 d;
+  for (int i = 0; i < 3; ++i) {
+    const double s2 = accel.scale_factor[i] * accel.scale_factor[i] + accel.scale_factor_sigma[i] * accel.scale_factor_sigma[i];
+    d[i] = s2 * n[i] * n[i] + m2 * (1.0 - n[i] * n[i]);
+  }
+  const Mat3 P = Mat3::Identity() - n_O * n_O.transpose();
+  return P * R_OI1 * d.asDiagonal() * R_OI1.transpose() * P;
+}
+
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -58,13 +78,15 @@ EskfPositionOptions trocar_filter_options(const TrocarScenario& s, const sensors
   const auto scale = [](const sensors::TriadErrors& e) {
     return std::sqrt(e.scale_factor.squaredNorm() / 3.0 + e.scale_factor_sigma.squaredNorm() / 3.0);
   };
+  // The fixed part is the misalignment matrix with the non-orthogonality's symmetric entries.
   const auto mis = [](const sensors::TriadErrors& e) {
-    return std::sqrt(e.misalignment.squaredNorm() / 6.0 + e.misalignment_sigma_rad * e.misalignment_sigma_rad);
+    return std::sqrt(e.fixed_misalignment().squaredNorm() / 6.0 + e.misalignment_sigma_rad * e.misalignment_sigma_rad);
   };
   o.accel_scale_sigma = scale(s.imu.accel);
   o.accel_misalignment_sigma_rad = mis(s.imu.accel);
   o.gyro_scale_sigma = scale(s.imu.gyro);
   o.gyro_misalignment_sigma_rad = mis(s.imu.gyro);
+  o.gravity_dir_cov_O = gravity_dir_covariance(s.imu.accel, scene.q_OI1, scene.rig.gravity_dir_O);
   PortConstraintOptions& c = o.constraint;
   c.enabled = constrained;
   c.interval_s = s.filter.interval_s;

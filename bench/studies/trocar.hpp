@@ -171,6 +171,12 @@ struct TrocarStudy {
   std::vector<TrocarRun> runs;
 };
 
+// The error covariance [rad^2] of the gravity direction in O that an accelerometer with these
+// scale and misalignment errors (not calibrated; fixed parts counted as spread) gives at rest when
+// mounted at R_OI1 (Eq. 1-2): across gravity, rank 2. The position filter's prior on its gravity
+// states (EskfPositionOptions::gravity_dir_cov_O).
+Mat3 gravity_dir_covariance(const sensors::TriadErrors& accel, const Quat& q_OI1, const Vec3& gravity_dir_O);
+
 // The scene's truth (analytic, sensors::make_mis_trajectory) over the study's span; with the hand
 // as occluder, each sample's sphere_visible_mask from models/mis.xml's line of sight.
 TruthTrajectory trocar_truth(const TrocarScenario& s);

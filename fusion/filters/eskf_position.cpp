@@ -5,6 +5,7 @@
 #include <string>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "fusion/filters/chi2.hpp"
 #include "fusion/filters/models.hpp"
@@ -13,7 +14,7 @@
 namespace otsimu {
 namespace {
 
-constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12, kC = 15, kEa = 18, kEg = 27, kAs = 36, kAc = 39;
+constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12, kC = 15, kEa = 18, kEg = 27, kAs = 36, kAc = 39, kG = 42;
 
 // d(-E y)/d vec(E) (row-major vec): row i holds -y in columns 3i..3i+2.
 Eigen::Matrix<double, 3, 9> intrinsics_jacobian(const Vec3& y) {
@@ -50,6 +51,9 @@ EskfPositionFilter::Setup EskfPositionFilter::make_setup(const FilterConfig& con
   require(o.initial_accel_bias_sigma_m_s2 > 0 && o.initial_velocity_sigma_m_s > 0, "initial sigmas must be > 0");
   require(o.accel_scale_sigma >= 0 && o.accel_misalignment_sigma_rad >= 0 && o.gyro_scale_sigma >= 0 &&
               o.gyro_misalignment_sigma_rad >= 0, "intrinsics sigmas must be >= 0");
+  require(o.gravity_dir_cov_O.allFinite() && (o.gravity_dir_cov_O - o.gravity_dir_cov_O.transpose()).norm() <= 1e-12 &&
+              o.gravity_dir_cov_O.selfadjointView<Eigen::Lower>().eigenvalues().minCoeff() >= -1e-15,
+          "gravity_dir_cov_O must be a finite symmetric positive semi-definite matrix");
   require(o.gate_probability > 0 && o.gate_probability <= 1, "gate_probability must be in (0, 1]");
   require(c.interval_s >= 0 && std::isfinite(c.interval_s), "constraint.interval_s must be >= 0");
   require(c.model_sigma_m > 0 && std::isfinite(c.model_sigma_m), "constraint.model_sigma_m must be > 0");
@@ -118,6 +122,7 @@ void EskfPositionFilter::initialise(const OtsSample& ots) {
   x.P.block<3, 3>(kBa, kBa) = Mat3::Identity() * sa * sa;
   intrinsics_prior(x.P.block<9, 9>(kEa, kEa), setup_.opt.accel_scale_sigma, setup_.opt.accel_misalignment_sigma_rad);
   intrinsics_prior(x.P.block<9, 9>(kEg, kEg), setup_.opt.gyro_scale_sigma, setup_.opt.gyro_misalignment_sigma_rad);
+  x.P.block<3, 3>(kG, kG) = kStandardGravity * kStandardGravity * setup_.opt.gravity_dir_cov_O;
   x.initialised = true;
   if (!run_.have_imu2) run_.t_ns = ots.t_ns;
 }
@@ -132,7 +137,7 @@ void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double d
   const Vec3 y = setup_.calib.accel_correction_I2 * (accel - setup_.calib.accel_bias_I2);
   const Vec3 f = (Mat3::Identity() - x.Ea) * y - x.ba;
   const Vec3 Rf = R_mid * f;
-  const Vec3 a = Rf + gravity_O();
+  const Vec3 a = Rf + gravity_O() + x.g_corr;
   x.p += x.v * dt + 0.5 * dt * dt * a;
   x.v += a * dt;
   x.q_OM = step.q_OM.normalized();
@@ -149,6 +154,8 @@ void EskfPositionFilter::propagate(const Vec3& gyro, const Vec3& accel, double d
   F.block<3, 3>(kP, kBa) = -0.5 * dt * dt * R_mid;
   F.block<3, 3>(kV, kTheta) = -dt * hRf;
   F.block<3, 3>(kV, kBa) = -dt * R_mid;
+  F.block<3, 3>(kP, kG) = Mat3::Identity() * (0.5 * dt * dt);
+  F.block<3, 3>(kV, kG) = Mat3::Identity() * dt;
   F.block<3, 3>(kC, kC) = Mat3::Identity() * phi;
   const Eigen::Matrix<double, 3, 9> RJa = R_mid * intrinsics_jacobian(y);
   F.block<3, 9>(kP, kEa) = 0.5 * dt * dt * RJa;
@@ -205,6 +212,7 @@ bool EskfPositionFilter::kalman_update(const Eigen::Matrix<double, M, 1>& r, con
     x.ac += dx.template segment<3>(kAc);
   }
   add_vec(x.Ea, dx.template segment<9>(kEa));
+  x.g_corr += dx.template segment<3>(kG);
   add_vec(x.Eg, dx.template segment<9>(kEg));
   const Vec3 h = 0.5 * dth;
   for (int j = 0; j < kDim; ++j) {

@@ -7,17 +7,22 @@
 //                  accelerometer bias left after Eq. 1's), c (the port in O), E_a and E_g (IMU2's
 //                  accelerometer and gyro scale and misalignment errors, 3x3 each: a MEMS part's
 //                  1 % and 6 mrad turn gravity into centimetres within seconds)
-//   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc, vec(dE_a), vec(dE_g), da_s, da_c): 42 (vec
-//                  row-major); R_OM_true = Exp(dtheta_O) R_OM; da_s, da_c the breathing's amplitudes
-//                  (port c(t) = c + a_s sin(w tau) + a_c cos(w tau) when it follows the fitted
-//                  breathing, else a_s = a_c = 0 and their rows untouched)
-//   gravity        g_O = g0 * (-R_OI1 a1 / |a1|), a1 the running mean of IMU1's corrected
+//   error state    dx = (dtheta_O, db_g, dp, dv, db_a, dc, vec(dE_a), vec(dE_g), da_s, da_c, dg): 45
+//                  (vec row-major); R_OM_true = Exp(dtheta_O) R_OM; da_s, da_c the breathing's
+//                  amplitudes (port c(t) = c + a_s sin(w tau) + a_c cos(w tau) when it follows the
+//                  fitted breathing, else a_s = a_c = 0 and their rows untouched); dg the error of
+//                  gravity in O
+//   gravity        g_O = g0 * (-R_OI1 a1 / |a1|) + g_corr, a1 the running mean of IMU1's corrected
 //                  accelerometer (Eq. 1: a = M (s - b); Eq. 2: R_OI1), the OTS still;
-//                  options.gravity_dir_O until IMU1 has spoken
+//                  options.gravity_dir_O until IMU1 has spoken. IMU1's own scale and misalignment
+//                  tilt a1 (a 6 mrad MEMS misalignment: 0.06 m/s^2 across gravity, which a tight
+//                  gyro cannot hide as tilt), so g_corr is estimated: prior g0^2 times
+//                  options.gravity_dir_cov_O (across gravity only), constant
 //   prediction     R_OM' = R_OM Exp(R_MI2 w dt), w = (I - E_g)(gyro - b_g); a_O = R_OI2(mid) f + g_O,
 //                  f = (I - E_a) M2 (accel - b2) - b_a; p' = p + v dt + a_O dt^2 / 2, v' = v + a_O dt;
 //                  error: dtheta' = dtheta + A dw, dw = -db_g + J_g dE_g,
-//                  dv' = dv + (-[R f]x dtheta + R df) dt, df = -db_a + J_a dE_a, dp' = dp + dv dt;
+//                  dv' = dv + (-[R f]x dtheta + R df + dg) dt, df = -db_a + J_a dE_a,
+//                  dp' = dp + dv dt + dg dt^2 / 2;
 //                  (J(i, 3i + j) = -y_j for y the corrected reading); port: Gauss-Markov
 //                  c' - c_mean = phi (c - c_mean); the breathing's amplitudes constant
 //   OTS update     orientation and marker position together (6-d, chi-square gate): the frame at
@@ -82,6 +87,9 @@ struct EskfPositionOptions {
   // IMU2's scale (diagonal of E) and misalignment (off-diagonal) errors, 1 sigma; 0: not estimated.
   double accel_scale_sigma = 0.0, accel_misalignment_sigma_rad = 0.0;
   double gyro_scale_sigma = 0.0, gyro_misalignment_sigma_rad = 0.0;
+  // The error of the gravity direction that IMU1's calibration gives (Eq. 1-2) [rad^2], across
+  // gravity (rank 2); zero: gravity taken as exact.
+  Mat3 gravity_dir_cov_O = Mat3::Zero();
   double gate_probability = 0.9999;            // OTS (6 dof) and constraint (2 dof) gates; 1: none
   PortConstraintOptions constraint;
 };
@@ -100,7 +108,7 @@ struct PositionEstimate {
 
 class EskfPositionFilter final : public Filter {
  public:
-  static constexpr int kDim = 42;
+  static constexpr int kDim = 45;
   using VecN = Eigen::Matrix<double, kDim, 1>;
   using MatN = Eigen::Matrix<double, kDim, kDim>;
 
@@ -139,6 +147,7 @@ class EskfPositionFilter final : public Filter {
     Vec3 bg = Vec3::Zero(), p = Vec3::Zero(), v = Vec3::Zero(), ba = Vec3::Zero(), c = Vec3::Zero();
     Vec3 c_mean = Vec3::Zero();
     Vec3 as = Vec3::Zero(), ac = Vec3::Zero();  // the breathing's amplitudes (zero for a fixed port)
+    Vec3 g_corr = Vec3::Zero();                 // gravity in O less the calibration's
     Mat3 Ea = Mat3::Zero(), Eg = Mat3::Zero();
     MatN P = MatN::Zero();
     bool initialised = false;

@@ -14,6 +14,8 @@
 #include "bench/scenario/yaml_strict.hpp"
 #include "bench/eval/runner.hpp"
 #include "bench/studies/trocar.hpp"
+#include "sim/sensors/imu_model.hpp"
+#include "sim/sensors/rng.hpp"
 #include "fusion/filters/chi2.hpp"
 
 using namespace otsimu;
@@ -118,6 +120,47 @@ TEST_CASE("trocar clip states follow the constrained filter at every IMU2 sample
   CHECK(tip_err < 2e-3);
   CHECK(tip_err == Approx(r.methods[0].err_m.back()).margin(1e-9));
   CHECK(states.front().t_ns < states.back().t_ns);
+}
+
+TEST_CASE("trocar gravity direction covariance matches the scatter of simulated IMU1 draws", "[trocar]") {
+  // IMU1 as the scenes mount it (sim/sensors/mis_motion.hpp), the project's default accelerometer
+  // (1 % scale, 6 mrad misalignment); the sensor model's own turn-on draws.
+  const sensors::MisScene scene;
+  const sensors::ImuParams imu;
+  const Mat3 R_OI1 = scene.q_OI1.toRotationMatrix();
+  const Vec3 n_O = scene.rig.gravity_dir_O.normalized(), n_I = R_OI1.transpose() * n_O;
+  Mat3 scatter = Mat3::Zero();
+  const int draws = 400;
+  for (int k = 0; k < draws; ++k) {
+    const sensors::ImuModel m(imu, ImuId::I1, Rng::for_stream(5, static_cast<std::uint64_t>(k), "imu1"));
+    const Vec3 read_O = R_OI1 * (m.turn_on().accel_matrix() * n_I).normalized();
+    const Vec3 e = read_O - read_O.dot(n_O) * n_O;  // the direction's error across gravity (small angles)
+    scatter += e * e.transpose() / draws;
+  }
+  const Mat3 C = gravity_dir_covariance(imu.accel, scene.q_OI1, n_O);
+  INFO("predicted " << C << "\nscatter " << scatter);
+  CHECK((C * n_O).norm() < 1e-15);
+  // The trace of 400 draws' scatter is within 15 % of its expectation (2 sigma: 10 %).
+  CHECK(scatter.trace() == Approx(C.trace()).epsilon(0.15));
+  CHECK((scatter - C).norm() < 0.25 * C.norm());
+  CHECK(std::sqrt(C.trace() / 2.0) > 4e-3);  // about 6 mrad per axis across gravity
+}
+
+TEST_CASE("trocar tight gyro beside a consumer accelerometer does not diverge", "[trocar]") {
+  // A tactical gyro's scale and misalignment with the default accelerometer: IMU1's misalignment
+  // tilts gravity by about 6 mrad, which the tight gyro cannot pass off as orientation. Without
+  // gravity states runs 4 and 7 locked out the OTS (every frame gated from about 3.5 s) and ended
+  // metres off.
+  TrocarScenario s = load_trocar_scenario(kScenarios / "trocar.yaml");
+  s.imu.gyro.scale_factor_sigma = Vec3::Constant(1e-4);
+  s.imu.gyro.misalignment_sigma_rad = 0.006 * kRadPerDeg;
+  const TruthTrajectory truth = trocar_truth(s);
+  for (const std::uint64_t run : {4u, 7u}) {
+    const TrocarRun r = run_trocar_once(s, truth, run);
+    INFO("run " << run);
+    CHECK(r.methods[0].err_m.back() < 0.02);
+    CHECK(r.methods[0].nees.back() < 20.0);
+  }
 }
 
 TEST_CASE("trocar scenario is read strictly", "[trocar]") {
