@@ -7,7 +7,8 @@
   viewing axis, the analytic scene's frame) stands 1.2 m up at W's origin looking along +x_W:
   x_O = -y_W, y_O = -z_W, z_O = x_W (quat 0.5 -0.5 0.5 -0.5). Positions of the scene are given in O
   and placed through the OTS pose (sim/mis_scene.hpp); the port body is turned as the OTS so its
-  axes are O's. The default poses below are the scene's start (marker 50 mm above a port 1 m away).
+  axes are O's. The default poses below are the scene's nominal pose (marker 200 mm above the port,
+  50 mm above the OTS axis, the port 1 m away).
     ots         frame O: housing, lens sites (baseline 0.200 m), IMU1 site as in models/testbed.xml
     marker      the instrument, frame M: the four spheres (NDI 8700339), IMU2 site (testbed.xml's
                 pose and tilt), shaft along -z_M, tip site "tip" at (0, 0, -0.300)

@@ -62,6 +62,7 @@ void pose_mis(Testbed& testbed, const sensors::MisScene& scene, const TruthSampl
   const int port = world.model()->body_mocapid[world.id(mjOBJ_BODY, "port")];
   if (port < 0) throw std::invalid_argument("model '" + world.name() + "': body 'port' must be a mocap body");
   const OtsPose ots = testbed.model_ots_pose();
+  testbed.set_ots_pose(ots);
   testbed.set_marker_pose(ots.q_WO * truth.q_OM, ots.p_WO_W + ots.q_WO * truth.p_OM_O);
   const Vec3 port_W = ots.p_WO_W + ots.q_WO * sensors::mis_state(scene, ns_to_s(truth.t_ns)).port_O;
   mjData* d = testbed.world().mutable_data();
@@ -74,10 +75,14 @@ void mark_mis_line_of_sight(TruthTrajectory& truth, const sensors::MisScene& sce
                             const std::vector<HandWaypoint>& hand, TimeNs period_ns) {
   if (period_ns <= 0) throw std::invalid_argument("mark_mis_line_of_sight: period_ns must be > 0");
   std::uint8_t mask = 0xF;
+  bool first = true;
+  TimeNs last = 0;
   for (TruthSample& s : truth.samples) {
-    if (s.t_ns % period_ns == 0) {
+    if (first || s.t_ns - last >= period_ns) {
       pose_mis(testbed, scene, s, hand);
       mask = testbed.line_of_sight_mask();
+      last = s.t_ns;
+      first = false;
     }
     s.sphere_visible_mask = mask;
   }

@@ -38,13 +38,14 @@ std::vector<HandWaypoint> mis_hand_waypoints(const sensors::MisScene& scene, con
                                              TimeNs step_ns, const Vec3& park_W);
 
 // Poses models/mis.xml (bound as `testbed`; its World is changed) at the truth's time, the OTS
-// where the model puts it: the marker at the truth's pose, the port at the scene's, the hand from
+// put where the model file puts it: the marker at the truth's pose, the port at the scene's, the hand from
 // the waypoints (W), then mj_kinematics.
 void pose_mis(Testbed& testbed, const sensors::MisScene& scene, const TruthSample& truth,
               const std::vector<HandWaypoint>& hand);
 
-// Sets each truth sample's sphere_visible_mask from the posed model's line of sight, evaluated
-// on samples whose time is a multiple of period_ns and held in between.
+// Sets each truth sample's sphere_visible_mask from the posed model's line of sight, evaluated on
+// the first sample and then on the first sample period_ns or more after the last evaluation, and
+// held in between.
 void mark_mis_line_of_sight(TruthTrajectory& truth, const sensors::MisScene& scene, Testbed& testbed,
                             const std::vector<HandWaypoint>& hand, TimeNs period_ns);
 

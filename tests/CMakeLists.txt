@@ -263,6 +263,11 @@ if(TARGET otsimu)
     ${trocar_hand} ${CMAKE_CURRENT_BINARY_DIR}/cli_trocar_clip)
   add_test(NAME cli.trocar_clip_late COMMAND ${expect} 2 "--clip-from 20 must lie before the window's end" -
     -- $<TARGET_FILE:otsimu> trocar ${trocar_hand} --runs 1 --clip --clip-from 20 --out ${out}_trocar_late)
+  add_test(NAME cli.trocar_clip_shaft COMMAND sh -c [=[
+    printf 'include: %s\nscene: {shaft_length_mm: 250}\n' "$1" > "$2.yaml" &&
+    "$3" 2 "draws models/mis.xml's 300 mm shaft; the scenario's scene.shaft_length_mm is 250" "$2" -- \
+      "$4" trocar "$2.yaml" --runs 1 --clip --out "$2"]=] sh ${trocar_hand} ${out}_trocar_shaft ${expect}
+    $<TARGET_FILE:otsimu>)
   set_tests_properties(cli.render_clip cli.render_zero_size cli.render_unwritable cli.render_missing_ffmpeg
-    cli.render_truncated cli.trocar_clip cli.trocar_clip_late PROPERTIES LABELS render)
+    cli.render_truncated cli.trocar_clip cli.trocar_clip_late cli.trocar_clip_shaft PROPERTIES LABELS render)
 endif()

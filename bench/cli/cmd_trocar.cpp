@@ -1,5 +1,6 @@
 // otsimu trocar: the instrument's tip through occlusion with a trocar port constraint (issue 17).
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -62,6 +63,16 @@ double clip_from_s(const Args& args, const bench::TrocarScenario& s) {
   return from_s;
 }
 
+// The clip draws the instrument of models/mis.xml: a scenario with another shaft would show a
+// tip error that is not the filter's (checked before the study runs).
+void check_clip_model(const bench::TrocarScenario& s) {
+  sim::World world = sim::World::load(sim::default_mis_model_path());
+  const double model_mm = -sim::Testbed(world).rig_geometry().p_MT_M.z() * 1e3;
+  if (std::abs(model_mm - s.scene.shaft_length_mm) > 1e-6)
+    throw UsageError(fmt::format("otsimu trocar: --clip draws models/mis.xml's {:g} mm shaft; the scenario's "
+                                 "scene.shaft_length_mm is {:g}", model_mm, s.scene.shaft_length_mm));
+}
+
 // One run of the study again, its constrained filter's states drawn over the MIS model.
 void write_trocar_clip(const Args& args, const bench::TrocarScenario& s, const std::filesystem::path& out) {
   const auto run = static_cast<std::uint64_t>(args.get_int("clip-run"));
@@ -119,7 +130,10 @@ int run_trocar(const Args& args) {
   const std::string file = args.get("SCENARIO");
   Json effective = Json::object();
   const bench::TrocarScenario s = bench::load_trocar_scenario(file, &effective);
-  if (args.flag("clip")) (void)clip_from_s(args, s);
+  if (args.flag("clip")) {
+    (void)clip_from_s(args, s);
+    check_clip_model(s);
+  }
   const int runs = args.has("runs") ? static_cast<int>(args.get_int("runs")) : s.runs;
   const int threads = static_cast<int>(args.get_int("threads"));
   Progress progress("trocar " + file, runs, args.flag("quiet"));

@@ -231,18 +231,18 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
   return setup;
 }
 
+double bias_drift_density(double random_walk, const sensors::TriadErrors& triad) {
+  double gm2 = 0.0;
+  for (int i = 0; i < 3; ++i)
+    gm2 = std::max(gm2, 2.0 * std::pow(triad.bias_instability_sigma[i], 2) / triad.bias_instability_tau_s[i]);
+  return std::sqrt(random_walk * random_walk + gm2);
+}
+
 FilterConfig derive_filter_config(const Scenario& s, const FilterSpec& spec, const VariantSetup& setup) {
   FilterConfig c;
   const sensors::ImuParams& imu = s.imu2;
   c.noise.gyroscope_noise_density = imu.gyroscope_noise_density;
-  // A first-order Gauss-Markov bias of steady-state sigma and correlation time tau drives its
-  // state with white noise of PSD 2 sigma^2 / tau: over the filter's horizon (<< tau) it is a
-  // random walk of that density, added to the rate random walk.
-  double rw2 = imu.gyroscope_random_walk * imu.gyroscope_random_walk;
-  double gm2 = 0.0;
-  for (int i = 0; i < 3; ++i)
-    gm2 = std::max(gm2, 2.0 * std::pow(imu.gyro.bias_instability_sigma[i], 2) / imu.gyro.bias_instability_tau_s[i]);
-  c.noise.gyroscope_random_walk = std::sqrt(rw2 + gm2);
+  c.noise.gyroscope_random_walk = bias_drift_density(imu.gyroscope_random_walk, imu.gyro);
   c.noise.accelerometer_noise_density = std::max(s.imu1.accelerometer_noise_density, imu.accelerometer_noise_density);
   c.noise.accelerometer_random_walk = std::max(s.imu1.accelerometer_random_walk, imu.accelerometer_random_walk);
   // The OTS's correlated error (ots.correlated_noise_deg) has no filter state: its variance is
@@ -382,10 +382,7 @@ CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& s
   // start t_occ of the tracking session: v_k = q_k (T_cal / 3 + t_occ), with the drift rate
   // q_k = rw_k^2 + 2 sigma_bi,k^2 / tau_k (random walk plus Gauss-Markov on horizons << tau).
   const auto drift_rate = [](const sensors::ImuParams& p) {
-    double gm = 0.0;
-    for (int i = 0; i < 3; ++i)
-      gm = std::max(gm, 2.0 * std::pow(p.accel.bias_instability_sigma[i], 2) / p.accel.bias_instability_tau_s[i]);
-    return p.accelerometer_random_walk * p.accelerometer_random_walk + gm;
+    return std::pow(bias_drift_density(p.accelerometer_random_walk, p.accel), 2);
   };
   const double T_cal = ns_to_s(setup.calibration->duration_ns);
   const double horizon_s = T_cal / 3.0 + ns_to_s(setup.occlusion_start_ns);

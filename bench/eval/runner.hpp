@@ -117,6 +117,12 @@ CalibrationReadings read_calibration_session(const Scenario& scenario, const Var
 // std::invalid_argument when the pose set is degenerate (the fit's own message).
 CalibrationOutcome estimate_calibration(const Scenario& scenario, const VariantSetup& setup, std::uint64_t run);
 
+// The density [unit/s/sqrt(Hz)] of a triad's bias drift as a filter's random walk sees it: the
+// random walk's, plus a first-order Gauss-Markov instability of steady-state sigma and correlation
+// time tau, which drives its state with white noise of PSD 2 sigma^2 / tau, so that over horizons
+// << tau it is a random walk of that density (the largest axis's).
+double bias_drift_density(double random_walk, const sensors::TriadErrors& triad);
+
 // The filters' settings for a scenario: noise derived by formula from the sensor parameters
 // (Kalibr densities, Gauss-Markov instability as its random-walk equivalent, the OTS model's
 // predicted covariance), then the scenario's per-filter tuning.

@@ -121,8 +121,11 @@ std::string trocar_table(const Json& s) {
                     s["visible_s"].get<double>(), s["occluded_s"].get<double>(),
                     s.value("occluder", "scheduled") == "hand" ? "by the surgeon's hand, line of sight" : "scheduled");
   if (s.value("occluder", "scheduled") == "hand")
-    os << fmt::format("line of sight: {:.1f} % of the window's OTS frames hidden, {:.1f} hidden frames per run outside it\n",
-                      100.0 * s["window_hidden_fraction"].get<double>(), s["hidden_frames_outside_window"].get<double>());
+    os << fmt::format("line of sight: {} % of the window's OTS frames hidden, {:.1f} hidden frames per run outside it\n",
+                      s["window_hidden_fraction"].is_number()
+                          ? fmt::format("{:.1f}", 100.0 * s["window_hidden_fraction"].get<double>())
+                          : std::string("-"),
+                      s["hidden_frames_outside_window"].get<double>());
   os << fmt::format("{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>9} {:>9}\n", "method", "end RMS", "end p95",
                     "win RMS", "win p95", "pred 1s", "NEES end", "orient");
   os << fmt::format("{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>9} {:>9}\n", "", "[mm]", "[mm]", "[mm]", "[mm]",

@@ -56,9 +56,9 @@ sensors::OtsParams trocar_ots_params(const TrocarScenario& s) {
 FilterConfig trocar_filter_config(const TrocarScenario& s, const sensors::MisScene& scene) {
   FilterConfig c;
   c.noise.gyroscope_noise_density = s.imu.gyroscope_noise_density;
-  c.noise.gyroscope_random_walk = std::max(s.imu.gyroscope_random_walk, 1e-7);
+  c.noise.gyroscope_random_walk = std::max(bias_drift_density(s.imu.gyroscope_random_walk, s.imu.gyro), 1e-7);
   c.noise.accelerometer_noise_density = s.imu.accelerometer_noise_density;
-  c.noise.accelerometer_random_walk = std::max(s.imu.accelerometer_random_walk, 1e-6);
+  c.noise.accelerometer_random_walk = std::max(bias_drift_density(s.imu.accelerometer_random_walk, s.imu.accel), 1e-6);
   const sensors::MisState st = sensors::mis_state(scene, 0.0);
   const sensors::OtsCovariance cov =
       sensors::predicted_covariance(trocar_ots_params(s), scene.rig, Quat(st.R_OM), st.p_OM_O);

@@ -221,6 +221,7 @@ struct SceneRenderer::Impl {
   sim::OtsPose ots_default;
   int ots_camera = -1;
   int port_mocap = -1;  // models/mis.xml's trocar port
+  Vec3 port_default_W = Vec3::Zero();  // its place in the model file
   double sphere_radius = 0.00575;
   OffscreenContext gl;
   mjvScene scn{};
@@ -254,7 +255,10 @@ SceneRenderer::Impl::Impl(const sim::World& source, const RenderOptions& options
   ots_default = opt.scene.ots.value_or(testbed.model_ots_pose());
   if (!testbed.marker_is_mocap()) (void)gimbal_of(testbed);  // fail now for a model the renderer cannot pose
   mjModel* m = world.mutable_model();
-  if (const int port = mj_name2id(m, mjOBJ_BODY, "port"); port >= 0) port_mocap = m->body_mocapid[port];
+  if (const int port = mj_name2id(m, mjOBJ_BODY, "port"); port >= 0 && m->body_mocapid[port] >= 0) {
+    port_mocap = m->body_mocapid[port];
+    port_default_W = vec3(m->body_pos + 3 * port);
+  }
   sphere_radius = m->geom_size[3 * testbed.ids().sphere_geom[0]];
   if (opt.camera == CameraView::kOts) {
     ots_camera = mj_name2id(m, mjOBJ_CAMERA, "ots_view");
@@ -339,8 +343,10 @@ void SceneRenderer::Impl::pose(const ClipFrame& frame) {
   } else {
     testbed.set_joint_state(joint_angles_from_truth(testbed, truth, ots));
   }
-  if (port_mocap >= 0 && frame.port_O && frame.port_O->allFinite()) {
-    const Vec3 p_W = ots.p_WO_W + ots.q_WO * *frame.port_O;
+  if (port_mocap >= 0) {
+    // The model's own place when the frame has no port: frames draw the same in any order.
+    const Vec3 p_W = frame.port_O && frame.port_O->allFinite() ? Vec3(ots.p_WO_W + ots.q_WO * *frame.port_O)
+                                                               : port_default_W;
     for (int i = 0; i < 3; ++i) world.mutable_data()->mocap_pos[3 * port_mocap + i] = p_W[i];
   }
   world.forward();

@@ -11,9 +11,9 @@
 // hand mocap bodies are placed from the schedule (and the port of models/mis.xml from the
 // frame); then mj_forward. A frame therefore shows exactly the truth the filter
 // was scored against, frames can be drawn in any order, and truth recorded elsewhere (or loaded
-// from truth.csv) renders the same. The marker position that results is checked against
-// truth.p_OM_O, which catches a schedule (OTS pose) different from the one the truth was recorded
-// with.
+// from truth.csv) renders the same. On the gimbal the marker position that results is checked
+// against truth.p_OM_O, which catches a schedule (OTS pose) different from the one the truth was
+// recorded with (a mocap marker is placed from the truth, so there is nothing to catch).
 //
 // Overlays: the ghost (translucent cyan spheres and shaft at R_OM_est, from the true marker
 // origin, its tip marked, a yellow line from the true tip to the ghost's); the eight lens-to-

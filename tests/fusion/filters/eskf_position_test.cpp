@@ -55,7 +55,8 @@ TEST_CASE("eskf_position constraint Jacobian matches finite differences", "[filt
     const EskfPositionFilter::Constraint fixed = f.constraint_model(q, p, c + kSin * kAs + kCos * kAc);
     CHECK((k.h - fixed.h).norm() < 1e-15);
     CHECK(k.H.leftCols<36>() == fixed.H.leftCols<36>());
-    CHECK(fixed.H.rightCols<6>().isZero());
+    CHECK(fixed.H.middleCols<6>(36).isZero());  // the breathing's amplitudes
+    CHECK(fixed.H.rightCols<3>().isZero());     // gravity: not in the constraint
     const double eps = 1e-6;
     for (int i = 0; i < EskfPositionFilter::kDim; ++i) {
       const Eigen::Vector2d num =
