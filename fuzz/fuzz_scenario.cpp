@@ -43,7 +43,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                                           text.substr(nl + 1, end == std::string_view::npos ? end : end - nl - 1)));
   }
   try {
-    const std::vector<bench::Scenario> s = bench::load_scenario(written.front());
+    // At most 64 variants: a valid grid costs a read per variant by design (0.2 ms each, 4 ms
+    // under the sanitizers), so the default 10 000 would make a slow unit of a valid input.
+    const std::vector<bench::Scenario> s = bench::load_scenario(written.front(), {}, 64);
     if (s.empty()) fuzz::finding("load_scenario returned no scenario");
   } catch (const ConfigError&) {
   }

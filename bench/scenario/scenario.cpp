@@ -355,7 +355,13 @@ std::vector<GridAxis> grid_axes(const ConfigNode* grid_node, const std::vector<G
       if (!m.value.is_sequence() || m.value.items().empty())
         throw ConfigError(m.value.location().file, m.value.location().line, m.value.location().column, "grid." + m.key,
                           "expected a non-empty sequence of values, got " + m.value.describe());
-      axes.push_back({m.key, m.key_location, m.value.items()});
+      const std::vector<ConfigNode>& items = m.value.items();
+      for (std::size_t i = 0; i < items.size(); ++i)
+        if (items[i].is_null())
+          throw ConfigError(items[i].location().file, items[i].location().line, items[i].location().column,
+                            "grid." + m.key + "[" + std::to_string(i) + "]",
+                            "a value is missing (null; an empty entry between commas?)");
+      axes.push_back({m.key, m.key_location, items});
     }
   }
   for (const GridArg& a : args) {
@@ -387,7 +393,8 @@ std::string value_text(const ConfigNode& n) { return n.is_scalar() ? n.scalar() 
 
 }  // namespace
 
-std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std::vector<GridArg>& grid) {
+std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std::vector<GridArg>& grid,
+                                    std::size_t max_variants) {
   const ConfigNode tree = load_yaml_file(file);
   if (!tree.is_map())
     throw ConfigError(file.string(), tree.location().line, tree.location().column, "",
@@ -417,8 +424,32 @@ std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std
                           "every variant needs a `label:` string");
       bases.emplace_back(label->value.scalar(), v.without("label"));
     }
+    // The count before anything is read (saturating: many axes overflow a product).
     std::size_t points = 1;
-    for (const GridAxis& a : axes) points *= a.values.size();
+    std::string sizes;
+    for (const GridAxis& a : axes) {
+      points = points > max_variants ? points : points * a.values.size();
+      sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.values.size());
+    }
+    if (points > max_variants || bases.size() * points > max_variants) {
+      const ConfigNode::Member* g = tree.find("grid");
+      const SourceLocation at = g ? g->value.location() : axes.front().key_location;
+      throw ConfigError(at.file, at.line, at.column, "grid",
+                        "expands to more than " + std::to_string(max_variants) + " variants (" +
+                            std::to_string(bases.size()) + " variant(s) x " + sizes +
+                            " values); split the sweep into several files");
+    }
+    // Each value once on its own (the other axes at their first value): a bad value costs a pass
+    // over the values, not over the product.
+    for (std::size_t k = 0; k < axes.size(); ++k)
+      for (const ConfigNode& value : axes[k].values) {
+        ConfigNode point;
+        for (std::size_t j = 0; j < axes.size(); ++j) {
+          ConfigNode nested = nest_config(axes[j].key, j == k ? value : axes[j].values.front(), axes[j].key_location);
+          point = j == 0 ? std::move(nested) : merge_config(std::move(point), std::move(nested));
+        }
+        (void)read_scenario(merge_config(merge_config(point, bases.front().second), base), file);
+      }
     for (const auto& [base_label, base_overlay] : bases) {
       for (std::size_t p = 0; p < points; ++p) {
         std::size_t rest = p;

@@ -439,7 +439,12 @@ GridArg parse_grid_arg(const std::string& text);
 // replace a file axis of the same key) expand each variant (or the file itself) into the
 // cartesian product of their values, first axis slowest; each point is validated like any
 // scenario, labelled "key=value ..." (after the variant's label) and records the values in
-// `swept`. Grid points carry no paper figure.
-std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std::vector<GridArg>& grid = {});
+// `swept`. Grid points carry no paper figure. A missing (null) grid value is an error, and so is
+// a file that expands to more than max_variants variants (checked before any is read); each
+// grid value is read once on its own before the product, so a bad one is found in time linear in
+// the values, not in the variants.
+inline constexpr std::size_t kMaxScenarioVariants = 10000;
+std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std::vector<GridArg>& grid = {},
+                                    std::size_t max_variants = kMaxScenarioVariants);
 
 }  // namespace otsimu::bench

@@ -101,3 +101,30 @@ TEST_CASE("a grid key in the file expands like --grid, and --grid replaces its a
   }
   CHECK_THROWS_WITH(load_scenario(file), Catch::Contains("g.yaml:3:") && Catch::Contains("occlusion.accumulate_s"));
 }
+
+TEST_CASE("a grid with a missing value or too many variants is refused before any variant is read", "[sweep]") {
+  otsimu::testing::TempDir dir("grid");
+  const auto file = dir.path / "g.yaml";
+  {
+    std::ofstream f(file);
+    f << "include: " << kSmall.string() << "\ngrid: {occlusion.accumulate_s: [2, 3,, 4]}\n";
+  }
+  CHECK_THROWS_WITH(load_scenario(file), Catch::Contains("g.yaml:2:") && Catch::Contains("grid.occlusion.accumulate_s[2]") &&
+                                             Catch::Contains("a value is missing"));
+  // 2 file variants x 100 x 51 = 10 200 > 10 000; the count is checked before a variant is read
+  // (so also before the bad value at the end is seen).
+  {
+    std::ofstream f(file);
+    f << "include: " << kSmall.string() << "\ngrid:\n  occlusion.accumulate_s: [";
+    for (int i = 0; i < 100; ++i) f << (i ? ", " : "") << 3 + i % 5;
+    f << "]\n  ots.rate_hz: [";
+    for (int i = 0; i < 50; ++i) f << 10 + i << ", ";
+    f << "-1]\n";
+  }
+  CHECK_THROWS_WITH(load_scenario(file), Catch::Contains("g.yaml:3:") &&
+                                             Catch::Contains("expands to more than 10000 variants (2 variant(s) x 100 x 51 values)"));
+  // Under a cap the count passes, and the bad value is the error.
+  CHECK_THROWS_WITH(load_scenario(file, {}, 20000), Catch::Contains("ots.rate_hz"));
+  CHECK(load_scenario(kSmall, {parse_grid_arg("ots.rate_hz=10,20")}, 4).size() == 4);
+  CHECK_THROWS_WITH(load_scenario(kSmall, {parse_grid_arg("ots.rate_hz=10,20,30")}, 4), Catch::Contains("more than 4"));
+}
