@@ -81,15 +81,11 @@ void write_trocar_clip(const Args& args, const bench::TrocarScenario& s, const s
   const TruthTrajectory truth = bench::trocar_truth(s);
   std::vector<bench::TrocarState> states;
   (void)bench::run_trocar_once(s, truth, run, &states);
-  const sim::World world = sim::World::load(sim::default_mis_model_path());
+  sim::World world = sim::World::load(sim::default_mis_model_path());
   render::ClipOptions o;
   o.render.camera = render::parse_camera_view(args.get("clip-camera"));
   o.render.filter_name = "eskf_trocar";
-  {
-    sim::World probe = world.clone();
-    const sim::Testbed mis(probe);
-    for (const sim::HandWaypoint& w : bench::trocar_hand(s, mis)) o.render.scene.hand.push_back(w);
-  }
+  o.render.scene.hand = bench::trocar_hand(s, sim::Testbed(world));
   const std::vector<TimeNs> times = render::clip_frame_times(s_to_ns(from_s), s_to_ns(end_s), o.fps, 1.0, truth.dt_ns);
   const std::vector<render::ClipFrame> frames = bench::trocar_clip_frames(s, truth, states, times);
   Progress progress("clip " + out.filename().string(), static_cast<int>(frames.size()), args.flag("quiet"), "frames");

@@ -440,8 +440,8 @@ std::vector<Scenario> load_scenario(const std::filesystem::path& file, const std
                             " values); split the sweep into several files");
     }
     // Each value once on its own (the other axes at their first value): a bad value costs a pass
-    // over the values, not over the product.
-    for (std::size_t k = 0; k < axes.size(); ++k)
+    // over the values, not over the product. One axis: the product is that pass.
+    for (std::size_t k = 0; axes.size() > 1 && k < axes.size(); ++k)
       for (const ConfigNode& value : axes[k].values) {
         ConfigNode point;
         for (std::size_t j = 0; j < axes.size(); ++j) {

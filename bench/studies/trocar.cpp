@@ -26,11 +26,20 @@ namespace otsimu::bench {
 // axes, the reading (I + S)(I + M) g0 n errs by (S + M) g0 n, whose axis i has the variance
 // d_i = s_i^2 n_i^2 + m^2 (1 - n_i^2) (independent entries, fixed parts counted as spread); the
 // direction's error is its part across n over g0: P (R_OI1 diag(d) R_OI1^T) P, P = I - n_O n_O^T.
+namespace {
+
+// A triad's misalignment as a spread per off-diagonal entry [rad^2]: the fixed part (the
+// misalignment matrix with the non-orthogonality's symmetric entries) counted with the per-run draw.
+double misalignment_variance(const sensors::TriadErrors& e) {
+  return e.fixed_misalignment().squaredNorm() / 6.0 + e.misalignment_sigma_rad * e.misalignment_sigma_rad;
+}
+
+}  // namespace
+
 Mat3 gravity_dir_covariance(const sensors::TriadErrors& accel, const Quat& q_OI1, const Vec3& gravity_dir_O) {
   const Mat3 R_OI1 = q_OI1.toRotationMatrix();
   const Vec3 n_O = gravity_dir_O.normalized(), n = R_OI1.transpose() * n_O;
-  const Mat3 Mf = accel.fixed_misalignment();
-  const double m2 = Mf.squaredNorm() / 6.0 + accel.misalignment_sigma_rad * accel.misalignment_sigma_rad;
+  const double m2 = misalignment_variance(accel);
   Vec3 d;
   for (int i = 0; i < 3; ++i) {
     const double s2 = accel.scale_factor[i] * accel.scale_factor[i] + accel.scale_factor_sigma[i] * accel.scale_factor_sigma[i];
@@ -78,10 +87,7 @@ EskfPositionOptions trocar_filter_options(const TrocarScenario& s, const sensors
   const auto scale = [](const sensors::TriadErrors& e) {
     return std::sqrt(e.scale_factor.squaredNorm() / 3.0 + e.scale_factor_sigma.squaredNorm() / 3.0);
   };
-  // The fixed part is the misalignment matrix with the non-orthogonality's symmetric entries.
-  const auto mis = [](const sensors::TriadErrors& e) {
-    return std::sqrt(e.fixed_misalignment().squaredNorm() / 6.0 + e.misalignment_sigma_rad * e.misalignment_sigma_rad);
-  };
+  const auto mis = [](const sensors::TriadErrors& e) { return std::sqrt(misalignment_variance(e)); };
   o.accel_scale_sigma = scale(s.imu.accel);
   o.accel_misalignment_sigma_rad = mis(s.imu.accel);
   o.gyro_scale_sigma = scale(s.imu.gyro);
