@@ -23,43 +23,59 @@ std::string vec_str(const Vec3& v) {
   return s;
 }
 
-void require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument("ImuParams: " + what);
+// `what` makes the message only when it is needed: a scenario's models are validated once per
+// Monte Carlo run, where formatting every message up front cost ~6 % of a run.
+template <class Message>
+void require(bool ok, const Message& what) {
+  if (!ok) throw std::invalid_argument("ImuParams: " + what());
 }
 
-void require_nonneg_finite(double x, const std::string& name) {
-  require(std::isfinite(x) && x >= 0.0, name + " must be finite and >= 0; got " + num(x));
+// `prefix` + `name` names the figure (prefix: the triad, or empty).
+void require_nonneg_finite(double x, std::string_view prefix, std::string_view name) {
+  require(std::isfinite(x) && x >= 0.0,
+          [&] { return std::string(prefix).append(name) + " must be finite and >= 0; got " + num(x); });
 }
 
-void require_nonneg_finite(const Vec3& v, const std::string& name) {
-  require(v.allFinite() && (v.array() >= 0.0).all(), name + " must be finite and >= 0 per axis; got " + vec_str(v));
+void require_nonneg_finite(const Vec3& v, std::string_view prefix, std::string_view name) {
+  require(v.allFinite() && (v.array() >= 0.0).all(),
+          [&] { return std::string(prefix).append(name) + " must be finite and >= 0 per axis; got " + vec_str(v); });
 }
 
-void validate_triad(const TriadErrors& e, const std::string& p) {
-  require(e.turn_on_bias.allFinite(), p + ".turn_on_bias must be finite; got " + vec_str(e.turn_on_bias));
-  require_nonneg_finite(e.turn_on_bias_sigma, p + ".turn_on_bias_sigma");
-  require_nonneg_finite(e.bias_instability_sigma, p + ".bias_instability_sigma");
+void validate_triad(const TriadErrors& e, std::string_view p) {
+  require(e.turn_on_bias.allFinite(),
+          [&] { return std::string(p) + ".turn_on_bias must be finite; got " + vec_str(e.turn_on_bias); });
+  require_nonneg_finite(e.turn_on_bias_sigma, p, ".turn_on_bias_sigma");
+  require_nonneg_finite(e.bias_instability_sigma, p, ".bias_instability_sigma");
   // tau may be infinite (a constant random bias); it must be positive.
-  require(!e.bias_instability_tau_s.hasNaN() && (e.bias_instability_tau_s.array() > 0.0).all(),
-          p + ".bias_instability_tau_s must be > 0 per axis; got " + vec_str(e.bias_instability_tau_s));
+  require(!e.bias_instability_tau_s.hasNaN() && (e.bias_instability_tau_s.array() > 0.0).all(), [&] {
+    return std::string(p) + ".bias_instability_tau_s must be > 0 per axis; got " + vec_str(e.bias_instability_tau_s);
+  });
   require(e.scale_factor.allFinite() && (e.scale_factor.array() > -1.0).all(),
-          p + ".scale_factor must be finite and > -1; got " + vec_str(e.scale_factor));
-  require_nonneg_finite(e.scale_factor_sigma, p + ".scale_factor_sigma");
-  require(e.misalignment.allFinite(), p + ".misalignment must be finite");
-  require(e.misalignment.diagonal().isZero(0.0),
-          p + ".misalignment must have a zero diagonal (scale errors go in scale_factor); got diagonal " +
-              vec_str(e.misalignment.diagonal()));
-  require_nonneg_finite(e.misalignment_sigma_rad, p + ".misalignment_sigma_rad");
-  require(e.nonorthogonality.allFinite(), p + ".nonorthogonality must be finite; got " + vec_str(e.nonorthogonality));
-  require_nonneg_finite(e.quantisation, p + ".quantisation");
-  require(!std::isnan(e.range) && e.range > 0.0, p + ".range must be > 0 (infinity = none); got " + num(e.range));
+          [&] { return std::string(p) + ".scale_factor must be finite and > -1; got " + vec_str(e.scale_factor); });
+  require_nonneg_finite(e.scale_factor_sigma, p, ".scale_factor_sigma");
+  require(e.misalignment.allFinite(), [&] { return std::string(p) + ".misalignment must be finite"; });
+  require(e.misalignment.diagonal().isZero(0.0), [&] {
+    return std::string(p) + ".misalignment must have a zero diagonal (scale errors go in scale_factor); got diagonal " +
+           vec_str(e.misalignment.diagonal());
+  });
+  require_nonneg_finite(e.misalignment_sigma_rad, p, ".misalignment_sigma_rad");
+  require(e.nonorthogonality.allFinite(),
+          [&] { return std::string(p) + ".nonorthogonality must be finite; got " + vec_str(e.nonorthogonality); });
+  require_nonneg_finite(e.quantisation, p, ".quantisation");
+  require(!std::isnan(e.range) && e.range > 0.0,
+          [&] { return std::string(p) + ".range must be > 0 (infinity = none); got " + num(e.range); });
   const BiasChange& c = e.bias_change;
-  require(!std::isnan(c.step_time_s), p + ".bias_change.step_time_s is NaN");
-  require(c.step.allFinite(), p + ".bias_change.step must be finite; got " + vec_str(c.step));
-  require(std::isfinite(c.ramp_start_s), p + ".bias_change.ramp_start_s must be finite; got " + num(c.ramp_start_s));
-  require(!std::isnan(c.ramp_end_s) && c.ramp_end_s >= c.ramp_start_s,
-          p + ".bias_change.ramp_end_s must be >= ramp_start_s (" + num(c.ramp_start_s) + "); got " + num(c.ramp_end_s));
-  require(c.ramp_rate.allFinite(), p + ".bias_change.ramp_rate must be finite; got " + vec_str(c.ramp_rate));
+  require(!std::isnan(c.step_time_s), [&] { return std::string(p) + ".bias_change.step_time_s is NaN"; });
+  require(c.step.allFinite(),
+          [&] { return std::string(p) + ".bias_change.step must be finite; got " + vec_str(c.step); });
+  require(std::isfinite(c.ramp_start_s),
+          [&] { return std::string(p) + ".bias_change.ramp_start_s must be finite; got " + num(c.ramp_start_s); });
+  require(!std::isnan(c.ramp_end_s) && c.ramp_end_s >= c.ramp_start_s, [&] {
+    return std::string(p) + ".bias_change.ramp_end_s must be >= ramp_start_s (" + num(c.ramp_start_s) + "); got " +
+           num(c.ramp_end_s);
+  });
+  require(c.ramp_rate.allFinite(),
+          [&] { return std::string(p) + ".bias_change.ramp_rate must be finite; got " + vec_str(c.ramp_rate); });
 }
 
 // Draws each off-diagonal entry N(0, sigma^2).
@@ -71,7 +87,8 @@ Mat3 draw_misalignment(double sigma, Rng& rng) {
   return A;
 }
 
-Vec3 draw_vec(const Vec3& sigma, Rng& rng) {
+template <class Normals>  // Rng or NormalStream
+Vec3 draw_vec(const Vec3& sigma, Normals& rng) {
   const double a = rng.normal(), b = rng.normal(), c = rng.normal();
   return Vec3(sigma.x() * a, sigma.y() * b, sigma.z() * c);
 }
@@ -152,13 +169,14 @@ ImuParams ImuParams::ideal(double rate_hz) {
 }
 
 void ImuParams::validate() const {
-  require(std::isfinite(rate_hz) && rate_hz > 0.0, "rate_hz must be finite and > 0; got " + num(rate_hz));
-  require_nonneg_finite(gyroscope_noise_density, "gyroscope_noise_density");
-  require_nonneg_finite(gyroscope_random_walk, "gyroscope_random_walk");
-  require_nonneg_finite(accelerometer_noise_density, "accelerometer_noise_density");
-  require_nonneg_finite(accelerometer_random_walk, "accelerometer_random_walk");
+  require(std::isfinite(rate_hz) && rate_hz > 0.0,
+          [&] { return "rate_hz must be finite and > 0; got " + num(rate_hz); });
+  require_nonneg_finite(gyroscope_noise_density, "", "gyroscope_noise_density");
+  require_nonneg_finite(gyroscope_random_walk, "", "gyroscope_random_walk");
+  require_nonneg_finite(accelerometer_noise_density, "", "accelerometer_noise_density");
+  require_nonneg_finite(accelerometer_random_walk, "", "accelerometer_random_walk");
   require(std::isfinite(timestamp_jitter_s) && timestamp_jitter_s >= 0.0 && timestamp_jitter_s <= 0.1,
-          "timestamp_jitter_s must be in [0, 0.1]; got " + num(timestamp_jitter_s));
+          [&] { return "timestamp_jitter_s must be in [0, 0.1]; got " + num(timestamp_jitter_s); });
   validate_triad(gyro, "gyro");
   validate_triad(accel, "accel");
 }
@@ -202,11 +220,11 @@ void ImuModel::set_noise_session(std::string_view session) {
 }
 
 void ImuModel::reset() {
-  gyro_noise_ = noise_root_.child("gyro_noise");
-  accel_noise_ = noise_root_.child("accel_noise");
-  gyro_bias_rng_ = noise_root_.child("gyro_bias");
-  accel_bias_rng_ = noise_root_.child("accel_bias");
-  stamp_rng_ = noise_root_.child("stamp");
+  gyro_noise_ = NormalStream(noise_root_.child("gyro_noise"));
+  accel_noise_ = NormalStream(noise_root_.child("accel_noise"));
+  gyro_bias_rng_ = NormalStream(noise_root_.child("gyro_bias"));
+  accel_bias_rng_ = NormalStream(noise_root_.child("accel_bias"));
+  stamp_rng_ = NormalStream(noise_root_.child("stamp"));
   last_stamp_ns_ = 0;
   first_stamp_ = true;
   gyro_rw_.setZero();
@@ -246,7 +264,7 @@ ImuModel::BiasStep ImuModel::BiasStep::over(double random_walk, const TriadError
 }
 
 // Always draws six normals so that the stream stays aligned whatever the parameters.
-void ImuModel::BiasStep::apply(Vec3& rw, Vec3& gm, Rng& rng) const {
+void ImuModel::BiasStep::apply(Vec3& rw, Vec3& gm, NormalStream& rng) const {
   for (int i = 0; i < 3; ++i) {
     const double w_rw = rng.normal();
     const double w_gm = rng.normal();
@@ -262,8 +280,8 @@ void ImuModel::skip_intervals(std::int64_t intervals) {
   BiasStep::over(params_.accelerometer_random_walk, params_.accel, span_s).apply(accel_rw_, accel_gm_, accel_bias_rng_);
 }
 
-Vec3 ImuModel::apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias, double white_sigma,
-                           const Vec3& x, Rng& noise) const {
+Vec3 ImuModel::apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias, double white_sigma, const Vec3& x,
+                           NormalStream& noise) const {
   const double n0 = noise.normal(), n1 = noise.normal(), n2 = noise.normal();
   const Vec3 y = T * x + bias + white_sigma * Vec3(n0, n1, n2);
   return Vec3(quantise_saturate(y.x(), e), quantise_saturate(y.y(), e), quantise_saturate(y.z(), e));

@@ -240,8 +240,8 @@ class ImuModel {
   TimeNs period_ns() const { return period_ns_; }
 
  private:
-  Vec3 apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias, double white_sigma,
-                   const Vec3& x, Rng& noise) const;
+  Vec3 apply_triad(const TriadErrors& e, const Mat3& T, const Vec3& bias, double white_sigma, const Vec3& x,
+                   NormalStream& noise) const;
 
   // The bias processes' step over m sampling intervals (m = 1 for every reading): random-walk
   // increment sigma and Gauss-Markov decay and innovation sigma per axis. Computed once per m,
@@ -251,7 +251,7 @@ class ImuModel {
     Vec3 phi = Vec3::Ones();
     Vec3 gm_sigma = Vec3::Zero();
     static BiasStep over(double random_walk, const TriadErrors& e, double dt_s);
-    void apply(Vec3& rw, Vec3& gm, Rng& rng) const;
+    void apply(Vec3& rw, Vec3& gm, NormalStream& normals) const;
   };
 
   ImuParams params_;
@@ -266,7 +266,7 @@ class ImuModel {
   BiasStep gyro_step_, accel_step_;  // over one sampling interval
 
   // Run state (reset()).
-  Rng gyro_noise_, accel_noise_, gyro_bias_rng_, accel_bias_rng_, stamp_rng_;
+  NormalStream gyro_noise_, accel_noise_, gyro_bias_rng_, accel_bias_rng_, stamp_rng_;
   TimeNs last_stamp_ns_ = 0;
   bool first_stamp_ = true;
   Vec3 gyro_rw_ = Vec3::Zero(), accel_rw_ = Vec3::Zero();

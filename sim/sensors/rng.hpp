@@ -10,7 +10,9 @@
 // splitmix64, as its authors recommend. Names hash with FNV-1a (64 bit). Normal draws use
 // Marsaglia's polar method, implemented here so that results are bit-identical across standard
 // libraries (std::normal_distribution is implementation-defined).
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string_view>
@@ -101,17 +103,26 @@ class Rng {
       has_spare_ = false;
       return spare_;
     }
-    double u, v, s;
+    double u, v;
+    const double s = polar_point(u, v);
+    const double f = polar_scale(std::log(s), s);
+    spare_ = v * f;
+    has_spare_ = true;
+    return u * f;
+  }
+
+  // The polar method in two halves, for NormalStream: a point (u, v) uniform in the unit disc
+  // (without its centre), returning s = u^2 + v^2; the pair is (u, v) * polar_scale(log(s), s).
+  double polar_point(double& u, double& v) {
+    double s;
     do {
       u = 2.0 * uniform() - 1.0;
       v = 2.0 * uniform() - 1.0;
       s = u * u + v * v;
     } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = v * f;
-    has_spare_ = true;
-    return u * f;
+    return s;
   }
+  static double polar_scale(double log_s, double s) { return std::sqrt(-2.0 * log_s / s); }
 
   // True with probability p (p <= 0 never, p >= 1 always); always consumes one draw.
   constexpr bool bernoulli(double p) { return uniform() < p; }
@@ -123,6 +134,38 @@ class Rng {
   std::uint64_t s_[4] = {0, 0, 0, 0};
   bool has_spare_ = false;
   double spare_ = 0.0;
+};
+
+// The standard normals of a stream that draws nothing else (an IMU's noise and bias streams:
+// 18 normals per reading), a block ahead: the same values in the same order as Rng::normal() on
+// a copy of the same generator. One by one, each pair waits on its own logarithm, division and
+// square root; a block's run in one loop, where they overlap.
+class NormalStream {
+ public:
+  explicit NormalStream(const Rng& rng = Rng()) : rng_(rng) {}
+
+  double normal() {
+    if (next_ == kBlock) refill();
+    return block_[static_cast<std::size_t>(next_++)];
+  }
+
+ private:
+  static constexpr int kPairs = 16, kBlock = 2 * kPairs;
+
+  void refill() {
+    double u[kPairs], v[kPairs], s[kPairs], f[kPairs];
+    for (int i = 0; i < kPairs; ++i) s[i] = rng_.polar_point(u[i], v[i]);
+    for (int i = 0; i < kPairs; ++i) f[i] = Rng::polar_scale(std::log(s[i]), s[i]);
+    for (int i = 0; i < kPairs; ++i) {
+      block_[static_cast<std::size_t>(2 * i)] = u[i] * f[i];
+      block_[static_cast<std::size_t>(2 * i + 1)] = v[i] * f[i];
+    }
+    next_ = 0;
+  }
+
+  Rng rng_;
+  int next_ = kBlock;
+  std::array<double, kBlock> block_{};
 };
 
 }  // namespace otsimu

@@ -32,12 +32,22 @@ std::vector<StreamEvent> arrival_order(const SampleStream& stream) {
   std::vector<StreamEvent> ev;
   ev.reserve(stream.imu.size() + stream.ots.size());
   for (std::size_t i = 0; i < stream.imu.size(); ++i) ev.push_back({stream.imu[i].t_ns, StreamEvent::Kind::imu, i});
+  const auto n_imu = static_cast<std::ptrdiff_t>(ev.size());
   for (std::size_t i = 0; i < stream.ots.size(); ++i)
     ev.push_back({stream.ots[i].arrival_ns, StreamEvent::Kind::ots, i});
-  std::stable_sort(ev.begin(), ev.end(), [](const StreamEvent& x, const StreamEvent& y) {
+  const auto before = [](const StreamEvent& x, const StreamEvent& y) {
     if (x.arrival_ns != y.arrival_ns) return x.arrival_ns < y.arrival_ns;
     return x.kind == StreamEvent::Kind::imu && y.kind == StreamEvent::Kind::ots;
-  });
+  };
+  // A stable sort of the two runs. Each run is nearly always in order already (the simulator
+  // writes them so; an OTS arrival jitter can reorder frames), and then one stable merge gives
+  // the same order in linear time (a merge puts the IMU run first among equals, as `before` does).
+  const auto mid = ev.begin() + n_imu;
+  if (std::is_sorted(ev.begin(), mid, before) && std::is_sorted(mid, ev.end(), before)) {
+    std::inplace_merge(ev.begin(), mid, ev.end(), before);
+  } else {
+    std::stable_sort(ev.begin(), ev.end(), before);
+  }
   return ev;
 }
 

@@ -6,6 +6,7 @@
 
 #include "sim/sensors/rng.hpp"
 
+using otsimu::NormalStream;
 using otsimu::Rng;
 
 TEST_CASE("A stream is fixed by (seed, run, name) alone", "[rng]") {
@@ -67,4 +68,18 @@ TEST_CASE("Uniform and normal draws have the right moments", "[rng]") {
   CHECK(std::abs(sn / n) < 5 * 1.6e-3);
   CHECK(std::abs(snn / n - 1.0) < 5 * 2.2e-3);
   CHECK(std::abs(sn4 / n - 3.0) < 5 * 0.0155);
+}
+
+TEST_CASE("A normal stream gives the generator's own normals, in blocks", "[rng]") {
+  // Across many blocks (a block is 32 normals) and a rejection now and then (21 % of points).
+  Rng one_by_one = Rng::for_stream(3, 1, "imu2").child("gyro_noise");
+  NormalStream blocks(Rng::for_stream(3, 1, "imu2").child("gyro_noise"));
+  for (int i = 0; i < 10'000; ++i) REQUIRE(blocks.normal() == one_by_one.normal());
+  // A copy carries on from where the original was, block and all.
+  NormalStream copy = blocks;
+  for (int i = 0; i < 45; ++i) REQUIRE(copy.normal() == blocks.normal());
+  // Another stream, another sequence.
+  NormalStream other(Rng::for_stream(3, 1, "imu2").child("accel_noise"));
+  NormalStream same(Rng::for_stream(3, 1, "imu2").child("gyro_noise"));
+  CHECK(other.normal() != same.normal());
 }

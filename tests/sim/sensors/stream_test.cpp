@@ -129,6 +129,42 @@ TEST_CASE("IMU merge and arrival order", "[stream]") {
   CHECK(n_ots == 201);
 }
 
+TEST_CASE("Arrival order is a stable sort, also of streams out of order", "[stream]") {
+  // Ties between the streams and within them, OTS frames in order and out of order (an arrival
+  // jitter larger than the frame period), IMU readings out of order (a recording's).
+  const auto reference = [](const SampleStream& st) {
+    std::vector<StreamEvent> ev;
+    for (std::size_t i = 0; i < st.imu.size(); ++i) ev.push_back({st.imu[i].t_ns, StreamEvent::Kind::imu, i});
+    for (std::size_t i = 0; i < st.ots.size(); ++i) ev.push_back({st.ots[i].arrival_ns, StreamEvent::Kind::ots, i});
+    std::stable_sort(ev.begin(), ev.end(), [](const StreamEvent& x, const StreamEvent& y) {
+      if (x.arrival_ns != y.arrival_ns) return x.arrival_ns < y.arrival_ns;
+      return x.kind == StreamEvent::Kind::imu && y.kind == StreamEvent::Kind::ots;
+    });
+    return ev;
+  };
+  for (const bool shuffled : {false, true}) {
+    SampleStream st;
+    for (int k = 0; k < 200; ++k) {
+      ImuSample s;
+      s.t_ns = (k / 2) * 10;  // pairs at equal times
+      st.imu.push_back(s);
+    }
+    for (int k = 0; k < 60; ++k) {
+      OtsSample o;
+      o.arrival_ns = shuffled ? ((k * 37) % 60) * 15 : k * 15 + (k % 3 == 0 ? 5 : 0);  // ties with IMU times
+      st.ots.push_back(o);
+    }
+    if (shuffled) std::swap(st.imu[10], st.imu[150]);
+    const auto got = arrival_order(st);
+    const auto want = reference(st);
+    REQUIRE(got.size() == want.size());
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      REQUIRE(got[i].kind == want[i].kind);
+      REQUIRE(got[i].index == want[i].index);
+    }
+  }
+}
+
 TEST_CASE("CSV round trip is exact", "[stream][csv]") {
   const SensorRun run = simulate_sensors(ten_seconds(), suite(), 9, 0);
   const auto dir = temp_dir("roundtrip");
