@@ -35,8 +35,23 @@ bool PaperFilter::near_singularity(const Vec3& theta) const { return std::abs(th
 Mat3 PaperFilter::c_ref_clamped(const Vec3& theta) const {
   Vec3 t = theta;
   t.y() = std::clamp(t.y(), -setup_.pitch_limit_rad, setup_.pitch_limit_rad);
-  return so3::euler_zyx_rates_from_fixed_omega(t);
+  return c_ref_at(t);
 }
+
+const Mat3& PaperFilter::cached(ThetaMap& map, const Vec3& theta, Mat3 (*evaluate)(const Vec3&)) {
+  if (!(map.theta.array() == theta.array()).all()) {  // (a NaN never matches: evaluated every time)
+    map.value = evaluate(theta);
+    map.theta = theta;
+  }
+  return map.value;
+}
+const Mat3& PaperFilter::rotation_at(const Vec3& theta) const {
+  return cached(rotation_, theta, &so3::euler_zyx_to_matrix);
+}
+const Mat3& PaperFilter::c_ref_at(const Vec3& theta) const {
+  return cached(c_ref_, theta, &so3::euler_zyx_rates_from_fixed_omega);
+}
+const Mat3& PaperFilter::e_at(const Vec3& theta) const { return cached(e_, theta, &models::euler_zyx_to_fixed_omega); }
 
 void PaperFilter::predict(const ImuSample& imu) {
   if (!detail::is_finite(imu)) {
@@ -59,8 +74,8 @@ void PaperFilter::predict(const ImuSample& imu) {
   // C_ref R_OM evaluated at the interval's midpoint run_.theta{t-1/2} (explicit midpoint rule; the
   // paper does not say where). The reading is the mean rate over the interval ending at its stamp.
   const Vec3 omega_M = setup_.R_MI2 * (imu.gyro_rad_s - run_.bias);
-  const Vec3 omega_O = so3::euler_zyx_to_matrix(run_.theta) * omega_M;
-  const Vec3 theta_mid = run_.theta + (0.5 * dt) * so3::euler_zyx_rates_from_fixed_omega(run_.theta) * omega_O;
+  const Vec3 omega_O = rotation_at(run_.theta) * omega_M;
+  const Vec3 theta_mid = run_.theta + (0.5 * dt) * c_ref_at(run_.theta) * omega_O;
   if (!near_singularity(run_.theta) && !near_singularity(theta_mid)) {
     run_.theta += dt * so3::euler_zyx_rates_from_fixed_omega(theta_mid) *
               (so3::euler_zyx_to_matrix(theta_mid) * omega_M);
@@ -74,7 +89,7 @@ void PaperFilter::predict(const ImuSample& imu) {
     // At the Euler singularity Eq. (5) cannot be evaluated: rotate on SO(3), re-extract.
     if (!run_.in_singular) ++run_.diag.numerical_repairs;
     run_.in_singular = true;
-    run_.theta = so3::matrix_to_euler_zyx(so3::exp(omega_O * dt) * so3::euler_zyx_to_matrix(run_.theta));
+    run_.theta = so3::matrix_to_euler_zyx(so3::exp(omega_O * dt) * rotation_at(run_.theta));
   }
   if (!near_singularity(run_.theta)) run_.in_singular = false;
 
@@ -119,7 +134,7 @@ void PaperFilter::update(const OtsSample& ots) {
     run_.initialised = true;
   } else {
     // Eq. (3): K = P^- H^T (H P^- H^T + R)^-1 with H = I (opt = 0), R = C_ref R_ots C_ref^T.
-    const Mat3 C = so3::euler_zyx_rates_from_fixed_omega(run_.theta);
+    const Mat3 C = c_ref_at(run_.theta);
     const Mat3 R = C * setup_.R_ots * C.transpose();
     const Mat3 S = run_.P + R;
     detail::Cholesky3 chol;
@@ -277,9 +292,9 @@ FilterEstimate PaperFilter::estimate() const {
   est.cov_gyro_bias = run_.bias_cov;
   if (!run_.initialised) return est;
   est.initialised = true;
-  est.q_OM = Quat(so3::euler_zyx_to_matrix(run_.theta)).normalized();
+  est.q_OM = Quat(rotation_at(run_.theta)).normalized();
   // dtheta_O = E d(theta), E = C_ref^-1 (models::euler_zyx_to_fixed_omega).
-  const Mat3 E = models::euler_zyx_to_fixed_omega(run_.theta);
+  const Mat3& E = e_at(run_.theta);
   est.cov_theta_O = E * run_.P * E.transpose();
   est.p_OT_O = detail::tip_position(est.q_OM, run_.p_OM_O, setup_.calib.p_MT_M);
   return est;

@@ -49,6 +49,7 @@
 //     which unit-weight least squares alone would ignore and so under-report its error by ~20 %.
 //  7. Latency: the paper does not model it; OTS frames are used when they arrive, against the
 //     current state. With latency L and rate omega this costs about omega L of error.
+#include <limits>
 #include <string_view>
 
 #include <Eigen/Core>
@@ -88,6 +89,9 @@ class PaperFilter final : public Filter {
   bool solve_window(Vec6& x, Mat3& cov_db_ols) const;
   Mat3 c_ref_clamped(const Vec3& theta) const;
   bool near_singularity(const Vec3& theta) const;
+  const Mat3& rotation_at(const Vec3& theta) const;  // R_OM(theta), so3::euler_zyx_to_matrix
+  const Mat3& c_ref_at(const Vec3& theta) const;     // C_ref(theta), so3::euler_zyx_rates_from_fixed_omega
+  const Mat3& e_at(const Vec3& theta) const;         // E(theta) = C_ref^-1, models::euler_zyx_to_fixed_omega
   void check_health();
 
   // What the filter is, fixed at construction: its configuration and what derives from it.
@@ -130,8 +134,18 @@ class PaperFilter final : public Filter {
     double carried_s = 0.0;
   };
 
+  // The Euler maps of the last angles each was evaluated at. Each step evaluates them at the new
+  // state, and the next step (and estimate()) at the same angles again: a third of the filter's
+  // sines, cosines and tangents. Keyed by the angles' values, so never stale.
+  struct ThetaMap {
+    Vec3 theta = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    Mat3 value = Mat3::Zero();
+  };
+  static const Mat3& cached(ThetaMap& map, const Vec3& theta, Mat3 (*evaluate)(const Vec3&));
+
   const Setup setup_;
   Run run_;
+  mutable ThetaMap rotation_, c_ref_, e_;
 };
 
 }  // namespace otsimu
