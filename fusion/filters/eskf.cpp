@@ -157,10 +157,18 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   // so P = X - D K^T with D = P H^T - K ((H P H^T)^T + R). The same expression for any K (it uses
   // only P = P^T), with the products of the N x N X by H^T and of K R by K^T left out: about half
   // the flops of forming X H^T, K R and two N x N outer products.
+  // P = X - D K^T = P - K (P H^T)^T - D K^T is the Joseph form, symmetric for any K: its lower
+  // triangle is formed and mirrored (N (N + 1) / 2 entries of 6 products, not N^2 of 3 twice).
   const Mat3 Rk = f > 1.0 ? Mat3(R + (f - 1.0) * S) : R;
-  const MatN X = x.P - small_product(K, PHt.transpose());
   const Eigen::Matrix<double, N, 3> D = PHt - small_product(K, Mat3(HPHt.transpose() + Rk));
-  x.P = X - small_product(D, K.transpose());
+  for (int j = 0; j < N; ++j) {
+    for (int i = j; i < N; ++i) {
+      const double v = x.P(i, j) - (K(i, 0) * PHt(j, 0) + K(i, 1) * PHt(j, 1) + K(i, 2) * PHt(j, 2)) -
+                       (D(i, 0) * K(j, 0) + D(i, 1) * K(j, 1) + D(i, 2) * K(j, 2));
+      x.P(i, j) = v;
+      x.P(j, i) = v;
+    }
+  }
 
   const Vec3 dtheta = dx.template head<3>();
   x.q_OM = (models::exp_quat_small(dtheta) * x.q_OM).normalized();
@@ -169,17 +177,21 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   if constexpr (N == 12) x.m += dx.template segment<3>(9);
 
   // P <- G P G^T on the orientation rows and columns, with G y = y + h x y (h = dtheta / 2): cross
-  // products instead of two 3 x 3 by 3 x N products with the mostly-known G.
+  // products instead of two 3 x 3 by 3 x N products with the mostly-known G. P is symmetric here,
+  // so G P G^T = [G Ptt G^T, G Ptr; (G Ptr)^T, Prr]: G on every column's orientation rows, G^T on
+  // the orientation block's rows, and the other rows' orientation columns mirrored.
   const Vec3 h = 0.5 * dtheta;
   for (int j = 0; j < N; ++j) {
     const Vec3 y = x.P.template block<3, 1>(0, j);
     x.P.template block<3, 1>(0, j) = y + h.cross(y);
   }
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < 3; ++i) {
     const Vec3 y = x.P.template block<1, 3>(i, 0).transpose();
     x.P.template block<1, 3>(i, 0) = (y + h.cross(y)).transpose();
   }
-  detail::symmetrize(x.P);
+  for (int i = 3; i < N; ++i) x.P.template block<1, 3>(i, 0) = x.P.template block<3, 1>(0, i).transpose();
+  auto P_theta = x.P.template topLeftCorner<3, 3>();
+  detail::symmetrize(P_theta);
   return UpdateResult::kAccepted;
 }
 
