@@ -127,7 +127,11 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   constexpr int M = N - 3;
   Eigen::Matrix<double, N, 3> PHt;
   Mat3 HPHt;
-  if (shape == HShape::kIdentityTheta) {
+  if (shape == HShape::kIdentity) {
+    // H = [I, 0]: P H^T = P_left, H P H^T = P_theta (what kIdentityTheta gives with H_rest = 0).
+    PHt = x.P.template leftCols<3>();
+    HPHt = x.P.template topLeftCorner<3, 3>();
+  } else if (shape == HShape::kIdentityTheta) {
     // H = [I, H_rest]: P H^T = P_left + P_right H_rest^T, H P H^T = (P H^T)_top + H_rest (P H^T)_bottom.
     const Eigen::Matrix<double, 3, M> H_rest = H.template rightCols<M>();
     PHt = x.P.template leftCols<3>() + small_product(x.P.template rightCols<M>(), H_rest.transpose());
@@ -389,7 +393,12 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   }
 
   const Vec3 omega = models::corrected_rate_I2(gyro, e.x.b, e.x.s);
-  const models::RotationStep pred = models::rotate_by_body_rate(e.x.q_OM, mounting(e.x), omega, tau);
+  // A frame exposed at the IMU2 instant itself (every simulated frame: 20 Hz on the 100 Hz grid)
+  // needs no prediction: A = 0 and R_pred = R_OM, the values rotate_by_body_rate gives for tau = 0
+  // (its Exp(0) is exactly the identity), and H = [I, 0].
+  const bool at_instant = tau == 0.0;
+  const models::RotationStep pred = at_instant ? models::RotationStep{e.x.q_OM.normalized(), Mat3::Zero()}
+                                               : models::rotate_by_body_rate(e.x.q_OM, mounting(e.x), omega, tau);
   Eigen::Matrix<double, 3, N> H;
   H.template leftCols<3>().setIdentity();
   // A J_omega_bias = -A diag(1 - s), A J_omega_scale = -A diag(gyro - b) (models.hpp): column
@@ -421,7 +430,8 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
   R.diagonal().array() += extra;
 
   double nis = 0.0;
-  const UpdateResult res = kalman_update(e.x, H, HShape::kIdentityTheta, r, R, setup_.gate, nis, setup_.robust_nis);
+  const UpdateResult res = kalman_update(e.x, H, at_instant ? HShape::kIdentity : HShape::kIdentityTheta, r, R,
+                                         setup_.gate, nis, setup_.robust_nis);
   run_.diag.last_nis = nis;
   run_.diag.last_nis_dof = 3;
   if (res == UpdateResult::kAccepted) {

@@ -78,9 +78,10 @@ class EskfFilterT final : public Filter {
     State x;
   };
   enum class UpdateResult { kAccepted, kGated, kFailed };
-  // The two shapes of H: the OTS orientation's H = [I, H_rest] and the tilt's H = [H_theta, 0].
-  // kalman_update forms P H^T and H P H^T from the non-trivial blocks only (half the products).
-  enum class HShape { kIdentityTheta, kThetaOnly };
+  // The shapes of H: the OTS orientation's H = [I, H_rest] (H = [I, 0] for a frame at an IMU2
+  // instant) and the tilt's H = [H_theta, 0]. kalman_update forms P H^T and H P H^T from the
+  // non-trivial blocks only (half the products).
+  enum class HShape { kIdentity, kIdentityTheta, kThetaOnly };
 
   // The i-th oldest entry, 0 <= i < run_.count <= setup_.capacity: run_.head + i < 2 setup_.capacity, so one
   // conditional subtraction wraps it (an integer division per access cost ~5% of a predict step).

@@ -6,6 +6,7 @@
 
 #include "fusion/filters/chi2.hpp"
 #include "fusion/filters/eskf.hpp"
+#include "fusion/filters/filters.hpp"
 #include "fusion/filters/paper_filter.hpp"
 #include "synthetic_stream.hpp"
 
@@ -511,4 +512,46 @@ TEST_CASE("eskf: one hour keeps P symmetric positive definite and q unit", "[fil
   CHECK(f.diagnostics().healthy);
   CHECK(f.diagnostics().numerical_repairs == 0);
   CHECK(f.diagnostics().predictions == 360000);
+}
+
+TEST_CASE("eskf: a frame at an IMU instant and one a nanosecond later update alike", "[filters][eskf]") {
+  // A frame exposed at the IMU2 instant takes the short path (no prediction, H = [I, 0]); one
+  // exposed 1 ns later takes the general one. Their updates must agree to the nanosecond's rotation
+  // (~2e-10 rad here).
+  SyntheticOptions o;
+  o.duration_s = 3.0;
+  const FilterConfig cfg = matching_config(o);
+  const FusionCalibration cal = calibration_for(o);
+  for (const bool scale : {false, true}) {
+    FilterConfig c = cfg;
+    c.eskf.estimate_gyro_scale = scale;
+    auto at_instant = make_filter("eskf", c, cal);
+    auto just_after = make_filter("eskf", c, cal);
+    int compared = 0;
+    bool compare_next = false;  // the later frame waits for the next IMU2 sample to be placed
+    generate(o, [&](const Event& e) {
+      if (!e.is_imu) {
+        OtsSample late = e.ots;
+        late.t_ns += 1;
+        late.arrival_ns += 1;
+        at_instant->update(e.ots);
+        just_after->update(late);
+        compare_next = e.ots.visible;
+        return;
+      }
+      at_instant->predict(e.imu);
+      just_after->predict(e.imu);
+      if (!compare_next || e.imu.imu != ImuId::I2) return;
+      compare_next = false;
+      const FilterEstimate a = at_instant->estimate(), b = just_after->estimate();
+      REQUIRE(a.initialised);
+      REQUIRE(b.initialised);
+      CHECK(so3::angle_between(a.q_OM, b.q_OM) < 1e-9);
+      CHECK((a.gyro_bias_I2 - b.gyro_bias_I2).norm() < 1e-9);
+      // (the nanosecond's gyro noise and motion move the covariance by ~2e-9 of itself)
+      CHECK((a.cov_theta_O - b.cov_theta_O).norm() < 1e-8 * a.cov_theta_O.norm());
+      ++compared;
+    });
+    CHECK(compared > 40);
+  }
 }
