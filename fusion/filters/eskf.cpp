@@ -154,7 +154,8 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   // the NIS equals robust_nis, S' = f S with f = NIS / robust_nis, i.e. R' = R + (f - 1) S. An
   // outlier below the gate then moves the state by at most what a robust_nis innovation would.
   const double f = (robust_nis > 0.0 && nis > robust_nis) ? nis / robust_nis : 1.0;
-  const Eigen::Matrix<double, N, 3> K = chol.solve<N>(PHt.transpose()).transpose() / f;
+  Eigen::Matrix<double, N, 3> K = chol.solve<N>(PHt.transpose()).transpose();
+  if (f != 1.0) K /= f;  // (3 N divisions, skipped for the usual f = 1)
   const VecN dx = K * r;
   // Joseph form with (I - K H) applied in factored form: X = (I - K H) P = P - K (P H^T)^T, then
   //   X (I - K H)^T + K R K^T = X - (X H^T - K R) K^T,  X H^T = P H^T - K (H P H^T)^T,
@@ -165,7 +166,9 @@ typename EskfFilterT<N>::UpdateResult EskfFilterT<N>::kalman_update(State& x, co
   // triangle is formed and mirrored (N (N + 1) / 2 entries of 6 products, not N^2 of 3 twice).
   const Mat3 Rk = f > 1.0 ? Mat3(R + (f - 1.0) * S) : R;
   const Eigen::Matrix<double, N, 3> D = PHt - small_product(K, Mat3(HPHt.transpose() + Rk));
+#pragma GCC unroll 12
   for (int j = 0; j < N; ++j) {
+#pragma GCC unroll 12
     for (int i = j; i < N; ++i) {
       const double v = x.P(i, j) - (K(i, 0) * PHt(j, 0) + K(i, 1) * PHt(j, 1) + K(i, 2) * PHt(j, 2)) -
                        (D(i, 0) * K(j, 0) + D(i, 1) * K(j, 1) + D(i, 2) * K(j, 2));
