@@ -1,8 +1,11 @@
 #include "sim/truth_recorder.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -240,6 +243,22 @@ OtsPose ots_pose_at(const std::optional<OtsPose>& initial, const std::vector<Ots
   return at;
 }
 
+// Asks the kernel for huge pages (2 MiB) under a large buffer that is about to be written for the
+// first time. Each fresh 4 KiB page costs a page fault on first touch: for a 60 s recording
+// (19 MB) that was about a tenth of `otsimu simulate`'s time on this VM. Only advice: where the
+// kernel does not offer them (transparent_hugepage = never), nothing changes.
+void advise_huge_pages(const void* data, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
 std::string when(TimeNs t_ns, bool warmup) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "record_truth: physics failed at recording time t = %.6f s%s: ", ns_to_s(t_ns),
@@ -288,6 +307,7 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
   truth.samples.clear();
   truth.dt_ns = dt;
   truth.samples.reserve(static_cast<std::size_t>(n_samples));
+  advise_huge_pages(truth.samples.data(), truth.samples.capacity() * sizeof(TruthSample));
 
   std::int64_t k = -n_warmup;
   try {
