@@ -2,7 +2,9 @@
 // paper comparable).
 // Steady state: a still marker, gyro = bias + noise, OTS = truth + 0.12 deg noise, taken from
 // precomputed tables so that the timed loop holds nothing but filter calls. Update costs are
-// timed around the update() call alone (manual time; the clock read adds ~20-30 ns).
+// timed around the update() call alone (manual time; the clock read adds ~20-30 ns). The frames of
+// update/* are exposed at an IMU2 instant, as every simulated frame is (the eskf then needs no
+// prediction step); update/eskf_between_instants times a frame 5 ms after one, as a real rig's are.
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -129,6 +131,7 @@ BENCHMARK_CAPTURE(predict_pair_occluded, eskf, "eskf");
 BENCHMARK_CAPTURE(update, eskf, "eskf", false, 0)->UseManualTime();
 BENCHMARK_CAPTURE(update, eskf_scale, "eskf", true, 0)->UseManualTime();
 BENCHMARK_CAPTURE(update, eskf_latency_30ms, "eskf", false, 30'000'000)->UseManualTime();
+BENCHMARK_CAPTURE(update, eskf_between_instants, "eskf", false, 5'000'000)->UseManualTime();
 BENCHMARK_CAPTURE(update, paper, "paper", false, 0)->UseManualTime();
 BENCHMARK_CAPTURE(update, gyro, "gyro", false, 0)->UseManualTime();
 BENCHMARK_CAPTURE(predict_and_update, eskf, "eskf");
