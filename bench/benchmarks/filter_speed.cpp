@@ -3,8 +3,9 @@
 // Steady state: a still marker, gyro = bias + noise, OTS = truth + 0.12 deg noise, taken from
 // precomputed tables so that the timed loop holds nothing but filter calls. Update costs are
 // timed around the update() call alone (manual time; the clock read adds ~20-30 ns). The frames of
-// update/* are exposed at an IMU2 instant, as every simulated frame is (the eskf then needs no
-// prediction step); update/eskf_between_instants times a frame 5 ms after one, as a real rig's are.
+// update/* are exposed at an IMU2 instant, as every frame of a 20 Hz OTS on a 100 Hz IMU without a
+// clock offset is (the eskf then needs no prediction step); update/eskf_between_instants times a
+// frame 5 ms after one, as a real rig's (and the BROAD twins') are.
 #include <benchmark/benchmark.h>
 
 #include <array>

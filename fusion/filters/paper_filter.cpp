@@ -1,6 +1,7 @@
 #include "fusion/filters/paper_filter.hpp"
 
 #include <cmath>
+#include <cstring>
 
 #include <Eigen/Cholesky>
 
@@ -39,7 +40,9 @@ Mat3 PaperFilter::c_ref_clamped(const Vec3& theta) const {
 }
 
 const Mat3& PaperFilter::cached(ThetaMap& map, const Vec3& theta, Mat3 (*evaluate)(const Vec3&)) {
-  if (!(map.theta.array() == theta.array()).all()) {  // (a NaN never matches: evaluated every time)
+  // Compared bit for bit: +0 and -0 are equal as numbers but not as arguments (sin and tan keep the
+  // sign, and an atan2 downstream can turn it into +-pi).
+  if (std::memcmp(map.theta.data(), theta.data(), sizeof(double) * 3) != 0) {
     map.value = evaluate(theta);
     map.theta = theta;
   }

@@ -136,7 +136,8 @@ class PaperFilter final : public Filter {
 
   // The Euler maps of the last angles each was evaluated at. Each step evaluates them at the new
   // state, and the next step (and estimate()) at the same angles again: a third of the filter's
-  // sines, cosines and tangents. Keyed by the angles' values, so never stale.
+  // sines, cosines and tangents. Keyed by the angles' bits, so never stale. estimate() fills them
+  // too: like every filter, one PaperFilter is used by one thread at a time.
   struct ThetaMap {
     Vec3 theta = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     Mat3 value = Mat3::Zero();

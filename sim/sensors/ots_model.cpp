@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -30,8 +31,8 @@ void require(bool ok, const Message& what) {
   if (!ok) throw std::invalid_argument("OtsParams: " + what());
 }
 
-void require_nonneg(double x, const std::string& name) {
-  require(std::isfinite(x) && x >= 0.0, [&] { return std::string(name + " must be finite and >= 0; got " + num(x)); });
+void require_nonneg(double x, std::string_view name) {
+  require(std::isfinite(x) && x >= 0.0, [&] { return std::string(name) + " must be finite and >= 0; got " + num(x); });
 }
 
 // Keeps the reported quaternion in the truth's hemisphere so that streams are continuous.

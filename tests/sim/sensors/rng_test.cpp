@@ -70,7 +70,7 @@ TEST_CASE("Uniform and normal draws have the right moments", "[rng]") {
   CHECK(std::abs(sn4 / n - 3.0) < 5 * 0.0155);
 }
 
-TEST_CASE("A normal stream gives the generator's own normals, in blocks", "[rng]") {
+TEST_CASE("A normal stream gives the generator's own normals in blocks", "[rng]") {
   // Across many blocks (a block is 32 normals) and a rejection now and then (21 % of points).
   Rng one_by_one = Rng::for_stream(3, 1, "imu2").child("gyro_noise");
   NormalStream blocks(Rng::for_stream(3, 1, "imu2").child("gyro_noise"));

@@ -129,7 +129,7 @@ TEST_CASE("IMU merge and arrival order", "[stream]") {
   CHECK(n_ots == 201);
 }
 
-TEST_CASE("Arrival order is a stable sort, also of streams out of order", "[stream]") {
+TEST_CASE("Arrival order is a stable sort also of streams out of order", "[stream]") {
   // Ties between the streams and within them, OTS frames in order and out of order (an arrival
   // jitter larger than the frame period), IMU readings out of order (a recording's).
   const auto reference = [](const SampleStream& st) {
