@@ -138,7 +138,8 @@ class Rng {
 
 // The standard normals of a stream that draws nothing else (an IMU's noise and bias streams:
 // 18 normals per reading), a block ahead: the same values in the same order as Rng::normal() on
-// a copy of the same generator. One by one, each pair waits on its own logarithm, division and
+// a copy of the same generator, given one with no spare normal pending (a fresh or reset one, as
+// the IMU model passes: the spare is not carried over). One by one, each pair waits on its own logarithm, division and
 // square root; a block's run in one loop, where they overlap.
 class NormalStream {
  public:
