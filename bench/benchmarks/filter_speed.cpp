@@ -15,6 +15,7 @@
 #include <string>
 
 #include "fusion/filters/filters.hpp"
+#include "fusion/filters/models.hpp"
 #include "fusion/so3.hpp"
 
 namespace {
@@ -122,8 +123,40 @@ void estimate(benchmark::State& state, const char* name) {
   for (auto _ : state) benchmark::DoNotOptimize(rig.filter->estimate());
 }
 
+// The parts of a predict step alone, on the same gyro table (a step depends on the previous one, as
+// in the filters): the quaternion integration q' = unit(q Exp(R_MI2 omega dt)) only, and
+// models::rotate_by_body_rate, which adds the Jacobian A that the eskf and gyro covariances need.
+// A predict's cost beyond these is its covariance and bookkeeping.
+void integrate_quaternion(benchmark::State& state) {
+  const Tables& tb = tables();
+  Quat q = Quat::Identity();
+  const Mat3 R_MI2 = Mat3::Identity();
+  std::size_t k = 0;
+  for (auto _ : state) {
+    k = (k + 1) % kTable;
+    const Vec3 phi = R_MI2 * tb.gyro[k] * ns_to_s(kImuDt);
+    q = (q * models::exp_quat_small(phi)).normalized();
+    benchmark::DoNotOptimize(q);
+  }
+}
+
+void rotate_by_body_rate(benchmark::State& state) {
+  const Tables& tb = tables();
+  Quat q = Quat::Identity();
+  const Mat3 R_MI2 = Mat3::Identity();
+  std::size_t k = 0;
+  for (auto _ : state) {
+    k = (k + 1) % kTable;
+    const models::RotationStep step = models::rotate_by_body_rate(q, R_MI2, tb.gyro[k], ns_to_s(kImuDt));
+    q = step.q_OM;
+    benchmark::DoNotOptimize(step.A);
+  }
+}
+
 }  // namespace
 
+BENCHMARK(integrate_quaternion);
+BENCHMARK(rotate_by_body_rate);
 BENCHMARK_CAPTURE(predict, eskf, "eskf", false);
 BENCHMARK_CAPTURE(predict, eskf_scale, "eskf", true);
 BENCHMARK_CAPTURE(predict, paper, "paper", false);
