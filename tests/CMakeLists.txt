@@ -170,7 +170,7 @@ if(TARGET otsimu)
     grep -q "$(printf 'caf\357\277\275').yaml" "$d/out/summary.json"]=] sh $<TARGET_FILE:otsimu> ${data}/sweep_small.yaml)
   set_tests_properties(cli.non_utf8_scenario_name PROPERTIES LABELS unit)
   # Hostile input (tests/cli/hostile.sh): exit 2 naming file and cause, fast, nothing written.
-  foreach(case alias_cycle_bench alias_cycle_simulate alias_cycle_calibration billion_laughs deep_nesting
+  foreach(case alias_cycle_bench alias_cycle_simulate alias_cycle_calibration billion_laughs deep_nesting long_unknown_key
           scenario_dev_zero include_dev_zero include_passwd scenario_100mb second_document scenario_symlink_loop
           imu_sparse_2gb imu_one_long_line ots_directory allan_sparse_2gb
           accumulate_zero window_beyond_end filters_empty check_no_matching_scenario check_invalid_baseline

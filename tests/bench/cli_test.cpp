@@ -4,6 +4,11 @@
 // values that look like options, defaults, repeated options, choices and ranges.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <optional>
+#include <random>
+#include <string_view>
+
 #include "bench/cli/cli_app.hpp"
 #include "bench/io/did_you_mean.hpp"
 
@@ -132,6 +137,73 @@ TEST_CASE("Help is text to print with exit code 0", "[cli]") {
   CHECK(tune.parsed.out.find("usage: otsimu tune --out DIR --filter NAME [options] SCENARIO...\n") == 0);
   CHECK(tune.parsed.out.find("the filter to tune (one of {paper, eskf, gyro})") != std::string::npos);
   CHECK(parse({"help", "nope"}).parsed.exit_code == 2);
+}
+
+namespace reference {
+
+// closest_match as it was before it skipped candidates by length (a full matrix for every
+// candidate): the oracle for the test below.
+char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  const std::size_t n = a.size(), m = b.size();
+  std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1, 0));
+  for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= n; ++i)
+    for (std::size_t j = 1; j <= m; ++j) {
+      d[i][j] =
+          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1)});
+      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[n][m];
+}
+bool starts_with_ci(std::string_view s, std::string_view p) {
+  if (p.size() > s.size()) return false;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (lower(s[i]) != lower(p[i])) return false;
+  return true;
+}
+std::optional<std::string> closest_match(std::string_view name, const std::vector<std::string>& candidates) {
+  std::optional<std::string> best;
+  std::size_t best_d = 0;
+  for (const std::string& c : candidates) {
+    std::size_t d = edit_distance(name, c);
+    const std::size_t longer = std::max(name.size(), c.size()), shorter = std::min(name.size(), c.size());
+    const bool prefix = shorter >= 3 && (starts_with_ci(c, name) || starts_with_ci(name, c));
+    const bool close = d <= std::max<std::size_t>(2, longer / 3) && d < shorter;
+    if (!close && !prefix) continue;
+    if (prefix) d = std::min(d, longer - shorter);
+    if (!best || d < best_d) {
+      best = c;
+      best_d = d;
+    }
+  }
+  return best;
+}
+
+}  // namespace reference
+
+TEST_CASE("closest_match gives the full edit-distance search's answer on random names", "[cli]") {
+  // Short names over a four-letter alphabet (either case) make typos, prefixes and transpositions
+  // common; the lengths reach the edges of the length test (a third of the longer name).
+  std::mt19937 rng(7);
+  const auto word = [&](std::size_t max_len) {
+    std::string w(std::uniform_int_distribution<std::size_t>(0, max_len)(rng), 'a');
+    for (char& c : w) c = "abcdABCD_"[std::uniform_int_distribution<int>(0, 8)(rng)];
+    return w;
+  };
+  int hints = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    std::vector<std::string> candidates;
+    for (int k = 0; k < 6; ++k) candidates.push_back(word(14));
+    const std::string name = trial % 3 == 0 ? candidates[0].substr(0, candidates[0].size() / 2) + word(4) : word(14);
+    const std::optional<std::string> want = reference::closest_match(name, candidates);
+    INFO("name '" << name << "'");
+    CHECK(closest_match(name, candidates) == want);
+    hints += want.has_value();
+  }
+  CHECK(hints > 400);  // the comparison covers names that get a hint, not only names that do not
 }
 
 TEST_CASE("closest_match suggests plausible typos only", "[cli]") {

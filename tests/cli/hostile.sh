@@ -20,6 +20,12 @@ run() {
   if [[ -n "$re" ]] && ! grep -Eq -- "$re" "$work/stderr"; then echo "stderr does not match /$re/:"; head -c 2000 "$work/stderr"; exit 1; fi
   if [[ $want -eq 2 && -e "$out" ]]; then echo "--out was created on bad input"; exit 1; fi
 }
+# run_within SECONDS CODE REGEX COMMAND...: run, and it must also end within SECONDS.
+run_within() {
+  local limit=$1 start=$SECONDS; shift
+  run "$@"
+  if ((SECONDS - start > limit)); then echo "took $((SECONDS - start)) s, more than $limit s"; exit 1; fi
+}
 absent() {  # absent REGEX: stderr must not match
   if grep -Eq -- "$1" "$work/stderr"; then echo "stderr matches /$1/:"; head -c 2000 "$work/stderr"; exit 1; fi
 }
@@ -57,6 +63,11 @@ case $case in
     printf 'a: &a [*a]\n' >"$work/cal.yaml"
     run 2 "cal.yaml:.*nested deeper than" replay --imu "$data/small_imu.csv" --ots "$data/mostly_bad_ots.csv" \
       --calibration "$work/cal.yaml" "${replay_args[@]}" ;;
+  long_unknown_key)
+    # A 4 MB explicit key (the scenario cap is 4 MiB): the "did you mean" hint for an unknown key
+    # must not cost the key's length times each known key's (it took 47 s).
+    { echo 'name: k'; printf '? '; head -c 4000000 /dev/zero | tr '\0' 'x'; printf '\n: 1\n'; } >"$work/k.yaml"
+    run_within 10 2 "k.yaml:2:3: x+\.\.\.: unknown key \(known keys: name, " bench "$work/k.yaml" --out "$out" ;;
   billion_laughs)
     { echo 'name: lol'; echo 'l0: &l0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]'
       for i in 1 2 3 4 5 6 7 8; do p="*l$((i - 1))"; echo "l$i: &l$i [$p, $p, $p, $p, $p, $p, $p, $p, $p]"; done
