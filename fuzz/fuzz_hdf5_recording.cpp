@@ -100,8 +100,14 @@ void write_object(FuzzedDataProvider& in, hid_t where, const char* name, bool at
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace otsimu;
-  static const bool quiet = [] { return H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0; }();
-  (void)quiet;
+  // No HDF5 error stack printing; and no limit on HDF5's free lists: by default a block above 64 KiB
+  // (each open file's metadata cache, ~1 MB, zeroed) goes back to the system on close, and under
+  // ASan every such allocation is a fresh mapping, page-faulted in and zeroed: 60 % of the
+  // harness's time. Reused, they leave the time to the reader.
+  static const bool setup = [] {
+    return H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0 && H5set_free_list_limits(-1, -1, -1, -1, -1, -1) >= 0;
+  }();
+  (void)setup;
   static const std::filesystem::path file = fuzz::scratch_dir("hdf5_recording") / "trial.h5";
   FuzzedDataProvider in(data, size);
 
