@@ -12,6 +12,7 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <unordered_map>
 
 #include "bench/scenario/yaml_detail.hpp"
 #include "bench/scenario/yaml_strict.hpp"
@@ -128,6 +129,32 @@ std::string read_file_or_throw(const fs::path& path, const SourceLocation* inclu
   if (text.size() > kMaxYamlBytes) fail(cap);  // grew since the size was taken
   return text;
 }
+
+// Where a key sits among a mapping's members while the mapping is built or merged into: a linear
+// search while it is small (every real scenario's mappings are), a hash index past kLinearKeys
+// members, so a hostile mapping of 150 000 keys costs its size and not its size squared (86 s
+// before). Members appended since the last lookup are indexed on the next one.
+class KeyIndex {
+ public:
+  static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  explicit KeyIndex(const std::vector<ConfigNode::Member>& members) : members_(members) {}
+  std::size_t find(std::string_view key) {
+    if (members_.size() <= kLinearKeys) {
+      for (std::size_t i = 0; i < members_.size(); ++i)
+        if (members_[i].key == key) return i;
+      return kNone;
+    }
+    for (; indexed_ < members_.size(); ++indexed_) index_.emplace(members_[indexed_].key, indexed_);
+    const auto it = index_.find(std::string(key));
+    return it == index_.end() ? kNone : it->second;
+  }
+
+ private:
+  static constexpr std::size_t kLinearKeys = 32;
+  const std::vector<ConfigNode::Member>& members_;
+  std::unordered_map<std::string, std::size_t> index_;
+  std::size_t indexed_ = 0;
+};
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -180,6 +207,7 @@ class ConfigNodeBuilder {
         break;
       case YAML::NodeType::Map:
         n.kind_ = ConfigNode::Kind::kMap;
+        KeyIndex keys(n.members_);
         for (auto it = y.begin(); it != y.end(); ++it) {
           // Copies: the iterator's operator-> returns a temporary proxy.
           const YAML::Node k = it->first;
@@ -191,10 +219,9 @@ class ConfigNodeBuilder {
             throw_at(key_loc, "", "mapping keys must be plain strings");
           }
           const std::string key = k.Scalar();
-          if (const ConfigNode::Member* prev = n.find(key)) {
+          if (const std::size_t prev = keys.find(key); prev != KeyIndex::kNone) {
             throw_at(key_loc, key,
-                     "duplicate key (first given at line " +
-                         std::to_string(prev->key_location.line) + ")");
+                     "duplicate key (first given at line " + std::to_string(n.members_[prev].key_location.line) + ")");
           }
           ConfigNode value = convert(v, file, depth + 1, budget);
           // An empty value (`ots:`) has no mark of its own: point at its key.
@@ -352,13 +379,13 @@ class ConfigNodeBuilder {
   // Keys of `top` win; mappings present on both sides merge recursively; keys only in `bottom`
   // are appended in their order.
   static ConfigNode merge(ConfigNode top, ConfigNode bottom) {
+    KeyIndex keys(top.members_);
     for (ConfigNode::Member& b : bottom.members_) {
-      auto it = std::find_if(top.members_.begin(), top.members_.end(),
-                             [&](const ConfigNode::Member& t) { return t.key == b.key; });
-      if (it == top.members_.end()) {
+      const std::size_t at = keys.find(b.key);
+      if (at == KeyIndex::kNone) {
         top.members_.push_back(std::move(b));
-      } else if (it->value.is_map() && b.value.is_map()) {
-        it->value = merge(std::move(it->value), std::move(b.value));
+      } else if (ConfigNode& t = top.members_[at].value; t.is_map() && b.value.is_map()) {
+        t = merge(std::move(t), std::move(b.value));
       }
     }
     return top;

@@ -215,6 +215,39 @@ TEST_CASE("Malformed YAML and duplicate keys are errors with positions", "[yaml_
   CHECK(e.message() == "expected a mapping, got a sequence of 2 items");
 }
 
+TEST_CASE("Large mappings: duplicates found and includes merged as in small ones", "[yaml_strict]") {
+  // Past 32 members the builder looks keys up in an index (hostile files of 150 000 keys): the
+  // same duplicate, at the same lines, and the same merge as the linear search gives.
+  // "  k<i>: <v>" lines (appended piecewise: "k" + std::to_string(i) trips a false -Wrestrict in g++ 12).
+  const auto entry = [](std::string& to, const char* indent, int i, int v) {
+    to.append(indent).append("k").append(std::to_string(i)).append(": ").append(std::to_string(v)).append("\n");
+  };
+  std::string text;
+  for (int i = 0; i < 50; ++i) entry(text, "", i, i);
+  ConfigError e = config_error([&] { parse_yaml_string(text + "k3: 0\n", "dup.yaml"); });
+  CHECK(e.line() == 51);
+  CHECK(e.key_path() == "k3");
+  CHECK(e.message() == "duplicate key (first given at line 4)");
+  e = config_error([&] { parse_yaml_string(text + "k49: 0\n", "dup.yaml"); });
+  CHECK(e.message() == "duplicate key (first given at line 50)");
+  CHECK_NOTHROW(parse_yaml_string(text + "k50: 0\n", "ok.yaml"));
+
+  TempDir dir;
+  std::string fragment = "m:\n";
+  for (int i = 25; i < 75; ++i) entry(fragment, "  ", i, -1);
+  fragment += "  sub: {a: 1, b: 1}\n";
+  dir.write("frag.yaml", fragment);
+  std::string own = "include: frag.yaml\nm:\n";
+  for (int i = 0; i < 50; ++i) entry(own, "  ", i, i);
+  own += "  sub: {b: 2}\n";
+  const YamlReader m = YamlReader::from_file(dir.write("own.yaml", own)).child("m");
+  CHECK(m.require<int>("k0") == 0);              // own only
+  CHECK(m.require<int>("k30") == 30);            // both: own wins
+  CHECK(m.require<int>("k74") == -1);            // fragment only
+  CHECK(m.child("sub").require<int>("a") == 1);  // nested mappings still merge
+  CHECK(m.child("sub").require<int>("b") == 2);
+}
+
 TEST_CASE("A missing file is an error naming the file", "[yaml_strict]") {
   const fs::path missing = "/nonexistent/otsimu/none.yaml";
   const ConfigError e = config_error([&] { load_yaml_file(missing); });

@@ -9,8 +9,9 @@ rm -rf "$work"; mkdir -p "$work"
 out=$work/out
 # AddressSanitizer reserves terabytes of address space for its shadow memory: under it the
 # address-space cap would stop the program before main, so it is left to the sanitizer there.
-cap_kb=4000000
-if [[ -n ${ASAN_OPTIONS:-} ]] || grep -qa __asan_init "$otsimu"; then cap_kb=unlimited; fi
+# Time limits (run_within) are 3x under it, whose allocator is slower.
+cap_kb=4000000 slow=1
+if [[ -n ${ASAN_OPTIONS:-} ]] || grep -qa __asan_init "$otsimu"; then cap_kb=unlimited slow=3; fi
 # run CODE REGEX COMMAND... : exit code, a stderr line matching REGEX, --out not created.
 run() {
   local want=$1 re=$2; shift 2
@@ -20,9 +21,10 @@ run() {
   if [[ -n "$re" ]] && ! grep -Eq -- "$re" "$work/stderr"; then echo "stderr does not match /$re/:"; head -c 2000 "$work/stderr"; exit 1; fi
   if [[ $want -eq 2 && -e "$out" ]]; then echo "--out was created on bad input"; exit 1; fi
 }
-# run_within SECONDS CODE REGEX COMMAND...: run, and it must also end within SECONDS.
+# run_within SECONDS CODE REGEX COMMAND...: run, and it must also end within SECONDS (3x that
+# under AddressSanitizer).
 run_within() {
-  local limit=$1 start=$SECONDS; shift
+  local limit=$(($1 * slow)) start=$SECONDS; shift
   run "$@"
   if ((SECONDS - start > limit)); then echo "took $((SECONDS - start)) s, more than $limit s"; exit 1; fi
 }
@@ -68,6 +70,19 @@ case $case in
     # must not cost the key's length times each known key's (it took 47 s).
     { echo 'name: k'; printf '? '; head -c 4000000 /dev/zero | tr '\0' 'x'; printf '\n: 1\n'; } >"$work/k.yaml"
     run_within 10 2 "k.yaml:2:3: x+\.\.\.: unknown key \(known keys: name, " bench "$work/k.yaml" --out "$out" ;;
+  map_150k_keys)
+    # 150 000 keys in one mapping (1.8 MB): the duplicate-key check must not compare every pair
+    # (86 s).
+    { echo 'name: k'; echo 'motion:'; seq -f '  k%.0f: 1' 0 149999; } >"$work/k.yaml"
+    run_within 10 2 "k.yaml:3:3: motion.k0: unknown key" bench "$work/k.yaml" --out "$out" ;;
+  map_150k_keys_flow)
+    { echo 'name: k'; printf 'motion: {'; seq -f 'k%.0f: 1' 0 149999 | paste -sd, -; echo '}'; } >"$work/k.yaml"
+    run_within 10 2 "k.yaml:2:10: motion.k0: unknown key" bench "$work/k.yaml" --out "$out" ;;
+  include_merge_60k_keys)
+    # An include's 60 000-key mapping merged into the scenario's: not every pair either.
+    { echo 'name: k'; echo 'include: inc.yaml'; echo 'motion:'; seq -f '  k%.0f: 1' 0 59999; } >"$work/k.yaml"
+    { echo 'motion:'; seq -f '  j%.0f: 1' 0 59999; } >"$work/inc.yaml"
+    run_within 10 2 "k.yaml:4:3: motion.k0: unknown key" bench "$work/k.yaml" --out "$out" ;;
   billion_laughs)
     { echo 'name: lol'; echo 'l0: &l0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]'
       for i in 1 2 3 4 5 6 7 8; do p="*l$((i - 1))"; echo "l$i: &l$i [$p, $p, $p, $p, $p, $p, $p, $p, $p]"; done
@@ -123,6 +138,12 @@ case $case in
   check_invalid_baseline)
     printf '[1, 2]\n' >"$work/base.json"
     run 2 "base.json: --check: the baseline has no \"scenarios\"" bench "$data/replay_short.yaml" --check "$work/base.json" --out "$out" ;;
+  check_baseline_300k_keys)
+    # A 3.6 MB baseline object of 300 000 keys (the cap is 64 MiB): the duplicate-key check and the
+    # insertion must not search the object for every key (34 s for 100 000).
+    { printf '{'; seq -f '"k%.0f": 1' 0 299999 | paste -sd, -; echo '}'; } >"$work/base.json"
+    run_within 10 2 "base.json: --check: the baseline has no \"scenarios\"" bench "$data/replay_short.yaml" \
+      --check "$work/base.json" --out "$out" ;;
   check_nothing_compared)
     # The baseline names the scenario but has no figure that is a number: exit 1, not "no figure worse".
     printf '{"scenarios": [{"name": "replay_short", "variants": [{"filters": {"eskf": {"divergence_rate_deg_s": {"mean": null}}}}]}]}\n' >"$work/base.json"
