@@ -1,5 +1,6 @@
 #include "bench/io/json.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <unordered_set>
 #include <vector>
 
 namespace otsimu {
@@ -88,10 +90,23 @@ class StrictBuilder {
   bool end_object() { return close(); }
   bool end_array() { return close(); }
 
+  // An ordered_json object is a vector of members that operator[] and contains() search linearly:
+  // a hostile object of 300 000 keys (a 64 MiB baseline holds millions) took minutes. Past
+  // kLinearKeys members the open object's keys are also in a hash set, and a new member is
+  // appended without a search (it is known to be absent).
   bool key(Json::string_t& k) {
-    Json& obj = *stack_.back();
-    if (obj.contains(k)) fail_at(key_start(), "duplicate key \"" + k + "\"");
-    member_ = &obj[k];
+    auto& members = static_cast<Json::object_t::Container&>(stack_.back()->get_ref<Json::object_t&>());
+    std::unordered_set<std::string>& seen = seen_.back();
+    bool duplicate = false;
+    if (members.size() < kLinearKeys) {
+      duplicate = std::any_of(members.begin(), members.end(), [&](const auto& m) { return m.first == k; });
+    } else {
+      for (std::size_t i = seen.size(); i < members.size(); ++i) seen.insert(members[i].first);
+      duplicate = seen.contains(k);
+    }
+    if (duplicate) fail_at(key_start(), "duplicate key \"" + k + "\"");
+    members.emplace_back(k, Json());
+    member_ = &members.back().second;
     return true;
   }
 
@@ -136,11 +151,13 @@ class StrictBuilder {
     // The open container is the last one put; its parent gets nothing until it is closed.
     Json* slot = stack_.empty() ? &root_ : stack_.back()->is_array() ? &stack_.back()->back() : member_;
     stack_.push_back(slot);
+    seen_.emplace_back();
     return true;
   }
 
   bool close() {
     stack_.pop_back();
+    seen_.pop_back();
     return true;
   }
 
@@ -178,8 +195,10 @@ class StrictBuilder {
   std::string_view text_;
   const std::string& source_;
   const char* const* last_read_;
+  static constexpr std::size_t kLinearKeys = 32;
   Json root_;
   std::vector<Json*> stack_;
+  std::vector<std::unordered_set<std::string>> seen_;  // per open container (objects past kLinearKeys)
   Json* member_ = nullptr;
 };
 

@@ -85,6 +85,35 @@ TEST_CASE("Duplicate keys are refused at the key", "[json]") {
   CHECK(parse_json(R"([{"a": 1}, {"a": 2}])").size() == 2);
 }
 
+TEST_CASE("Large objects: duplicates refused and members kept in order as in small ones", "[json]") {
+  // Past 32 members the reader also keeps the keys in a hash set (hostile objects of millions of
+  // keys), and appends without a search: the same errors and the same object.
+  std::string text = "{";
+  for (int i = 0; i < 50; ++i)
+    text.append("\"k").append(std::to_string(i)).append("\": ").append(std::to_string(i)).append(",\n");
+  JsonParseError e = parse_error([&] { parse_json(text + "\"k3\": 0}", "big.json"); });
+  CHECK(e.message() == "duplicate key \"k3\"");
+  CHECK(e.line() == 51);
+  CHECK(e.column() == 1);
+  e = parse_error([&] { parse_json(text + "\"k49\": 0}", "big.json"); });
+  CHECK(e.message() == "duplicate key \"k49\"");
+  // An object nested inside a large one gets its own keys; the large one's continue after it.
+  const Json j = parse_json(text + "\"o\": {\"k3\": 1, \"k4\": 2}, \"k50\": 50}");
+  REQUIRE(j.size() == 52);
+  int i = 0;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "o") {
+      CHECK(value == Json::object({{"k3", 1}, {"k4", 2}}));
+      continue;
+    }
+    CHECK(key == std::string("k").append(std::to_string(i)));  // not "k" + ...: a false -Wrestrict in g++ 12
+    CHECK(value == i);
+    ++i;
+  }
+  CHECK(j.at("k50") == 50);
+  CHECK_THROWS_AS(parse_json(text + "\"o\": {}, \"o\": 1}"), JsonParseError);
+}
+
 TEST_CASE("Text that is not UTF-8 is a parse error naming where (RFC 8259 section 8.1)", "[json]") {
   // Found by fuzz/fuzz_json: a key with the bytes 9c 96 must not parse.
   JsonParseError e = parse_error([] { parse_json("{\n \"\x9c\x96" "as\": 1}", "b.json"); });
