@@ -100,12 +100,16 @@ void write_object(FuzzedDataProvider& in, hid_t where, const char* name, bool at
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace otsimu;
-  // No HDF5 error stack printing; and no limit on HDF5's free lists: by default a block above 64 KiB
-  // (each open file's metadata cache, ~1 MB, zeroed) goes back to the system on close, and under
-  // ASan every such allocation is a fresh mapping, page-faulted in and zeroed: 60 % of the
-  // harness's time. Reused, they leave the time to the reader.
+  // No HDF5 error stack printing; and roomier HDF5 free lists: by default a regular block above
+  // 64 KiB (each open file's metadata cache, ~1 MB, zeroed) goes back to the system on close, and
+  // under ASan every such allocation is a fresh mapping, page-faulted in and zeroed: 60 % of the
+  // harness's time. Kept (4 MiB per list, 16 MiB in all; the other lists at HDF5's defaults), they
+  // leave the time to the reader, and memory stays bounded across executions.
   static const bool setup = [] {
-    return H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0 && H5set_free_list_limits(-1, -1, -1, -1, -1, -1) >= 0;
+    if (H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) < 0) fuzz::finding("harness: cannot silence HDF5's errors");
+    if (H5set_free_list_limits(16 << 20, 4 << 20, 4 << 20, 256 << 10, 16 << 20, 1 << 20) < 0)
+      fuzz::finding("harness: cannot set HDF5's free-list limits");
+    return true;
   }();
   (void)setup;
   static const std::filesystem::path file = fuzz::scratch_dir("hdf5_recording") / "trial.h5";
