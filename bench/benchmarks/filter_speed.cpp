@@ -130,7 +130,8 @@ void estimate(benchmark::State& state, const char* name) {
 void integrate_quaternion(benchmark::State& state) {
   const Tables& tb = tables();
   Quat q = Quat::Identity();
-  const Mat3 R_MI2 = Mat3::Identity();
+  Mat3 R_MI2 = Mat3::Identity();
+  benchmark::DoNotOptimize(R_MI2);  // runtime data, as the filters' calibration is
   std::size_t k = 0;
   for (auto _ : state) {
     k = (k + 1) % kTable;
@@ -143,7 +144,8 @@ void integrate_quaternion(benchmark::State& state) {
 void rotate_by_body_rate(benchmark::State& state) {
   const Tables& tb = tables();
   Quat q = Quat::Identity();
-  const Mat3 R_MI2 = Mat3::Identity();
+  Mat3 R_MI2 = Mat3::Identity();
+  benchmark::DoNotOptimize(R_MI2);  // runtime data, as the filters' calibration is
   std::size_t k = 0;
   for (auto _ : state) {
     k = (k + 1) % kTable;
