@@ -139,6 +139,7 @@ TEST_CASE("Help is text to print with exit code 0", "[cli]") {
   CHECK(parse({"help", "nope"}).parsed.exit_code == 2);
 }
 
+namespace {
 namespace reference {
 
 // closest_match as it was before it skipped candidates by length (a full matrix for every
@@ -183,6 +184,7 @@ std::optional<std::string> closest_match(std::string_view name, const std::vecto
 }
 
 }  // namespace reference
+}  // namespace
 
 TEST_CASE("closest_match gives the full edit-distance search's answer on random names", "[cli]") {
   // Short names over a four-letter alphabet (either case) make typos, prefixes and transpositions

@@ -246,6 +246,14 @@ TEST_CASE("Large mappings: duplicates found and includes merged as in small ones
   CHECK(m.require<int>("k74") == -1);            // fragment only
   CHECK(m.child("sub").require<int>("a") == 1);  // nested mappings still merge
   CHECK(m.child("sub").require<int>("b") == 2);
+  // Own keys in their order, then the fragment's own ones appended in theirs.
+  const std::vector<std::string> keys = m.keys();
+  REQUIRE(keys.size() == 76);
+  CHECK(keys[0] == "k0");
+  CHECK(keys[49] == "k49");
+  CHECK(keys[50] == "sub");
+  CHECK(keys[51] == "k50");
+  CHECK(keys[75] == "k74");
 }
 
 TEST_CASE("A missing file is an error naming the file", "[yaml_strict]") {

@@ -67,7 +67,7 @@ case $case in
       --calibration "$work/cal.yaml" "${replay_args[@]}" ;;
   long_unknown_key)
     # A 4 MB explicit key (the scenario cap is 4 MiB): the "did you mean" hint for an unknown key
-    # must not cost the key's length times each known key's (it took 47 s).
+    # must not cost the key's length times each known key's (it took 41 s).
     { echo 'name: k'; printf '? '; head -c 4000000 /dev/zero | tr '\0' 'x'; printf '\n: 1\n'; } >"$work/k.yaml"
     run_within 10 2 "k.yaml:2:3: x+\.\.\.: unknown key \(known keys: name, " bench "$work/k.yaml" --out "$out" ;;
   map_150k_keys)
