@@ -127,7 +127,7 @@ void estimate(benchmark::State& state, const char* name) {
 // in the filters): the quaternion integration q' = unit(q Exp(R_MI2 omega dt)) only, and
 // models::rotate_by_body_rate, which adds the Jacobian A that the eskf and gyro covariances need.
 // A predict's cost beyond these is its covariance and bookkeeping.
-void integrate_quaternion(benchmark::State& state) {
+void step(benchmark::State& state, bool with_jacobian) {
   const Tables& tb = tables();
   Quat q = Quat::Identity();
   Mat3 R_MI2 = Mat3::Identity();
@@ -135,30 +135,21 @@ void integrate_quaternion(benchmark::State& state) {
   std::size_t k = 0;
   for (auto _ : state) {
     k = (k + 1) % kTable;
-    const Vec3 phi = R_MI2 * tb.gyro[k] * ns_to_s(kImuDt);
-    q = (q * models::exp_quat_small(phi)).normalized();
-    benchmark::DoNotOptimize(q);
-  }
-}
-
-void rotate_by_body_rate(benchmark::State& state) {
-  const Tables& tb = tables();
-  Quat q = Quat::Identity();
-  Mat3 R_MI2 = Mat3::Identity();
-  benchmark::DoNotOptimize(R_MI2);  // runtime data, as the filters' calibration is
-  std::size_t k = 0;
-  for (auto _ : state) {
-    k = (k + 1) % kTable;
-    const models::RotationStep step = models::rotate_by_body_rate(q, R_MI2, tb.gyro[k], ns_to_s(kImuDt));
-    q = step.q_OM;
-    benchmark::DoNotOptimize(step.A);
+    if (with_jacobian) {
+      const models::RotationStep r = models::rotate_by_body_rate(q, R_MI2, tb.gyro[k], ns_to_s(kImuDt));
+      q = r.q_OM;
+      benchmark::DoNotOptimize(r.A);
+    } else {
+      q = (q * models::exp_quat_small(R_MI2 * tb.gyro[k] * ns_to_s(kImuDt))).normalized();
+      benchmark::DoNotOptimize(q);
+    }
   }
 }
 
 }  // namespace
 
-BENCHMARK(integrate_quaternion);
-BENCHMARK(rotate_by_body_rate);
+BENCHMARK_CAPTURE(step, integrate_quaternion, false);
+BENCHMARK_CAPTURE(step, rotate_by_body_rate, true);
 BENCHMARK_CAPTURE(predict, eskf, "eskf", false);
 BENCHMARK_CAPTURE(predict, eskf_scale, "eskf", true);
 BENCHMARK_CAPTURE(predict, paper, "paper", false);
