@@ -170,11 +170,12 @@ if(TARGET otsimu)
     grep -q "$(printf 'caf\357\277\275').yaml" "$d/out/summary.json"]=] sh $<TARGET_FILE:otsimu> ${data}/sweep_small.yaml)
   set_tests_properties(cli.non_utf8_scenario_name PROPERTIES LABELS unit)
   # Hostile input (tests/cli/hostile.sh): exit 2 naming file and cause, fast, nothing written.
-  foreach(case alias_cycle_bench alias_cycle_simulate alias_cycle_calibration billion_laughs deep_nesting long_unknown_key
-          map_150k_keys map_150k_keys_flow include_merge_60k_keys
+  foreach(case alias_cycle_bench alias_cycle_simulate alias_cycle_calibration billion_laughs deep_nesting
+          long_unknown_key map_150k_keys map_150k_keys_flow include_merge_60k_keys
           scenario_dev_zero include_dev_zero include_passwd scenario_100mb second_document scenario_symlink_loop
           imu_sparse_2gb imu_one_long_line ots_directory allan_sparse_2gb
-          accumulate_zero window_beyond_end filters_empty check_no_matching_scenario check_invalid_baseline check_baseline_300k_keys
+          accumulate_zero window_beyond_end filters_empty check_no_matching_scenario check_invalid_baseline
+          check_baseline_300k_keys
           check_nothing_compared replay_no_overlap replay_one_ots_frame replay_short_imu replay_imu_gap pivot_identical_poses
           accumulate_huge rest_huge window_huge calibration_poses_huge imu_rate_huge name_slash name_dotdot name_not_utf8
           out_is_file out_under_file out_empty out_dev_null sigpipe sighup sighup_ignored stale_staging

@@ -397,8 +397,8 @@ void EskfFilterT<N>::apply_ots(const OtsSample& ots) {
 
   const Vec3 omega = models::corrected_rate_I2(gyro, e.x.b, e.x.s);
   // A frame exposed at the IMU2 instant itself (a simulated 20 Hz OTS on a 100 Hz IMU without a
-  // clock offset: every frame) needs no prediction: A = 0 and R_pred = R_OM, the values rotate_by_body_rate gives for tau = 0
-  // (its Exp(0) is exactly the identity), and H = [I, 0].
+  // clock offset: every frame) needs no prediction: A = 0 and R_pred = R_OM, the values
+  // rotate_by_body_rate gives for tau = 0 (its Exp(0) is exactly the identity), and H = [I, 0].
   const bool at_instant = tau == 0.0;
   const models::RotationStep pred = at_instant ? models::RotationStep{e.x.q_OM.normalized(), Mat3::Zero()}
                                                : models::rotate_by_body_rate(e.x.q_OM, mounting(e.x), omega, tau);
