@@ -80,7 +80,9 @@ int run_bench(const Args& args) {
     for (const bench::Scenario& s : variants) {
       const int runs = runs_override > 0 ? runs_override : s.runs;
       Progress progress(s.name + " [" + s.label + "]", runs, quiet);
-      previous = bench::prepare_variant(s, previous ? &*previous : nullptr);
+      bench::PrepareOptions prepare;
+      prepare.threads = threads;
+      previous = bench::prepare_variant(s, previous ? &*previous : nullptr, prepare);
       const bench::VariantSetup& setup = *previous;
       if (calibration) {
         bench::CalibrationVariantResult r;

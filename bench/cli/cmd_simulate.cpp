@@ -1,5 +1,7 @@
 // otsimu simulate: one scenario variant's sample streams and truth as CSV.
+#include <future>
 #include <iostream>
+#include <thread>
 
 #include "bench/cli/cli_common.hpp"
 #include "bench/io/json.hpp"
@@ -44,15 +46,29 @@ void add_simulate(Cli& cmds) {
 int run_simulate(const Args& args) {
   const bench::Scenario s = selected_variant(args, "simulate");
   OutputDir out(args.get("out"));
-  // The calibration sequence is simulated only when the bench would estimate from it.
-  const bool estimated = s.calibration.source == bench::CalibrationSpec::Source::kEstimated;
-  const bench::VariantSetup setup = bench::prepare_variant(s, nullptr, /*with_calibration=*/estimated);
   const auto run = static_cast<std::uint64_t>(args.get_int("run"));
+  // On two cores the calibration sequence (simulated only when the bench would estimate from it)
+  // and this run's readings of it run beside the tracking physics, and truth.csv is written
+  // beside the sensors. The files are those of one thread.
+  const bool estimated = s.calibration.source == bench::CalibrationSpec::Source::kEstimated;
+  const bool two_threads = std::thread::hardware_concurrency() >= 2;
+  bench::PrepareOptions prepare;
+  prepare.with_calibration = estimated;
+  prepare.threads = two_threads ? 2 : 1;
+  prepare.calibration_run = run;
+  const bench::VariantSetup setup = bench::prepare_variant(s, nullptr, prepare);
+  const auto write_truth = [&, path = out.file("truth.csv")] { sensors::write_truth_csv(path, setup.tracking.samples); };
+  std::future<void> truth_csv;  // joins before `setup` goes, on every path
+  if (two_threads) truth_csv = std::async(std::launch::async, write_truth);
   const bench::PreparedRun pr = bench::prepare_run(s, setup, run);  // the bench's streams and calibration
   const sensors::SensorRun& sr = pr.sensors;
   sensors::write_imu_csv(out.file("imu.csv"), sr.stream.imu);
   sensors::write_ots_csv(out.file("ots.csv"), sr.stream.ots, sr.stream.ots_reason);
-  sensors::write_truth_csv(out.file("truth.csv"), setup.tracking.samples);
+  if (truth_csv.valid()) {
+    truth_csv.get();
+  } else {
+    write_truth();
+  }
   write_text_file(out.file("calibration.yaml"), replay_calibration_yaml(s, run, pr.filter_calibration));
   if (interrupted()) throw Interrupted{};
   out.commit();

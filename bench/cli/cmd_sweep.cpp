@@ -89,7 +89,9 @@ std::vector<bench::PartVariant> compute_shard(const Job& job, bench::ShardSpec s
     const bench::Scenario& s = *job.flat[v];
     const int runs = static_cast<int>(ranges[v].end - ranges[v].first);
     Progress progress(s.name + " [" + s.label + "]", runs, quiet);
-    previous = bench::prepare_variant(s, previous ? &*previous : nullptr);
+    bench::PrepareOptions prepare;
+    prepare.threads = threads;
+    previous = bench::prepare_variant(s, previous ? &*previous : nullptr, prepare);
     const bench::VariantSetup& setup = *previous;
     bench::MonteCarloOptions mo;
     mo.runs = runs;

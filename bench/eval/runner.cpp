@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <future>
 #include <mutex>
 #include <thread>
 
@@ -81,9 +82,11 @@ bool marker_is_mocap(const sim::Model& model) {
 
 // The OTS sensor model's settings and the IMUs' truth at their readings: what every variant
 // derives from its tracking truth.
+// The calibration session's sensors: no scheduled occlusion, no drop-outs.
+sensors::SensorSuiteParams calibration_sensor_params(const Scenario& s) { return {s.imu1, s.imu2, ots_params(s.ots)}; }
+
 void prepare_sensors(const Scenario& s, VariantSetup& setup) {
   sensors::OtsParams ots = ots_params(s.ots);
-  const sensors::OtsParams ots_cal = ots;
   if (s.experiment == Experiment::kTracking) {
     if (s.occlusion.schedule_window) ots.occlusion.windows.push_back({s.occlusion_start_s(), s.occlusion_end_s()});
     for (const auto& [a, b] : s.occlusion.extra_windows_s) ots.occlusion.windows.push_back({a, b});
@@ -91,7 +94,7 @@ void prepare_sensors(const Scenario& s, VariantSetup& setup) {
   }
   setup.tracking_sensors = {s.imu1, s.imu2, ots};
   setup.tracking_inputs = sensors::sensor_inputs(setup.tracking, setup.tracking_sensors);
-  setup.calibration_sensors = {s.imu1, s.imu2, ots_cal};
+  setup.calibration_sensors = calibration_sensor_params(s);
   const TruthSample& first = setup.tracking.samples.front();
   setup.ots_cov_theta_O =
       sensors::predicted_covariance(ots, setup.tracking.rig, first.q_OM, first.p_OM_O).theta_O;
@@ -160,7 +163,7 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
   return truth.samples[k];
 }
 
-VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bool with_calibration) {
+VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, const PrepareOptions& options) {
   if (s.motion.type == MotionSpec::Type::kRecorded) return prepare_recorded_variant(s, previous);
   const auto t0 = std::chrono::steady_clock::now();
   VariantSetup setup;
@@ -170,6 +173,66 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
                          : sim::World::load(sim::default_testbed_model_path());
   setup.model = world.shared_model();
   sim::Testbed testbed(world);
+
+  const bool need_calibration = options.with_calibration && (s.experiment == Experiment::kCalibration ||
+                                                            s.calibration.source == CalibrationSpec::Source::kEstimated);
+  std::string key, readings_key;
+  if (need_calibration) {
+    Json k = Json::object();
+    k["calibration"] = s.effective.at("calibration");
+    k["ots"] = s.effective.at("ots");
+    key = json_compact(k);
+    // The session's readings also depend on the IMUs and the seed (the run index is the cache's).
+    k["imu"] = s.effective.at("imu");
+    k["seed"] = s.seed;
+    readings_key = json_compact(k);
+  }
+  const bool reuse_calibration = need_calibration && previous && previous->calibration && previous->calibration_key == key;
+  const bool reuse_readings = reuse_calibration && previous->calibration_readings &&
+                              previous->calibration_readings_key == readings_key;
+  setup.calibration_sensors = calibration_sensor_params(s);
+
+  // The calibration sequence's static poses (and the asked run's readings of them): no state in
+  // common with the tracking truth, so with a second thread they are simulated beside it.
+  struct CalibrationPart {
+    std::shared_ptr<const StaticTruth> truth;
+    std::optional<CalibrationReadings> readings;
+  };
+  std::future<CalibrationPart> calibration_part;
+  if (need_calibration && reuse_calibration) {
+    setup.calibration = previous->calibration;
+    setup.calibration_sequence = previous->calibration_sequence;
+  } else if (need_calibration) {
+    sim::CalibrationSequenceOptions co;
+    co.pose_count = s.calibration.poses;
+    co.settle_s = s.calibration.settle_s;
+    co.record_s = s.calibration.record_s;
+    setup.calibration_sequence = sim::CalibrationSequence(co);
+    const OtsPlacement& place = s.ots.calibration_placement ? *s.ots.calibration_placement : s.ots.placement;
+    const sim::OtsPose nominal = sim::look_at(place.position_m, place.look_at_m);
+    sim::StaticPoseOptions oc;
+    oc.ots = nominal;
+    oc.ots_changes = setup.calibration_sequence.ots_schedule(nominal, place.look_at_m);
+    oc.line_of_sight = true;  // poses facing away must not give OTS frames
+    // Copies of what it reads: the main thread goes on writing `setup`.
+    auto simulate_calibration = [sequence = setup.calibration_sequence, sensors = setup.calibration_sensors,
+                                 oc = std::move(oc), seed = s.seed,
+                                 run = reuse_readings ? std::nullopt : options.calibration_run](sim::Testbed& bed) {
+      CalibrationPart part;
+      part.truth = std::make_shared<const StaticTruth>(sim::record_static_poses(bed, sequence, oc));
+      if (run) part.readings = read_calibration_session(*part.truth, sequence, sensors, seed, *run);
+      return part;
+    };
+    if (options.threads >= 2) {
+      calibration_part = std::async(std::launch::async, [model = setup.model, simulate_calibration] {
+        sim::World own(model, sim::default_testbed_model_path());
+        sim::Testbed bed(own);
+        return simulate_calibration(bed);
+      });
+    } else {  // on this thread, after the tracking truth
+      calibration_part = std::async(std::launch::deferred, [&testbed, simulate_calibration] { return simulate_calibration(testbed); });
+    }
+  }
 
   const sim::OtsPose track_pose = sim::look_at(s.ots.placement.position_m, s.ots.placement.look_at_m);
   sim::TruthRecordOptions opt;
@@ -188,44 +251,20 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, bo
 
   prepare_sensors(s, setup);
 
-  const bool need_calibration = with_calibration && (s.experiment == Experiment::kCalibration ||
-                                                    s.calibration.source == CalibrationSpec::Source::kEstimated);
-  std::string key, readings_key;
-  if (need_calibration) {
-    Json k = Json::object();
-    k["calibration"] = s.effective.at("calibration");
-    k["ots"] = s.effective.at("ots");
-    key = json_compact(k);
-    // The session's readings also depend on the IMUs and the seed (the run index is the cache's).
-    k["imu"] = s.effective.at("imu");
-    k["seed"] = s.seed;
-    readings_key = json_compact(k);
-  }
-  if (need_calibration && previous && previous->calibration && previous->calibration_key == key) {
-    setup.calibration = previous->calibration;
-    setup.calibration_key = key;
-    setup.calibration_sequence = previous->calibration_sequence;
-  } else if (need_calibration) {
-    sim::CalibrationSequenceOptions co;
-    co.pose_count = s.calibration.poses;
-    co.settle_s = s.calibration.settle_s;
-    co.record_s = s.calibration.record_s;
-    setup.calibration_sequence = sim::CalibrationSequence(co);
-    const OtsPlacement& place = s.ots.calibration_placement ? *s.ots.calibration_placement : s.ots.placement;
-    const sim::OtsPose nominal = sim::look_at(place.position_m, place.look_at_m);
-    sim::StaticPoseOptions oc;
-    oc.ots = nominal;
-    oc.ots_changes = setup.calibration_sequence.ots_schedule(nominal, place.look_at_m);
-    oc.line_of_sight = true;  // poses facing away must not give OTS frames
-    setup.calibration = std::make_shared<const StaticTruth>(
-        sim::record_static_poses(testbed, setup.calibration_sequence, oc));
-    setup.calibration_key = key;
+  std::optional<CalibrationReadings> readings;
+  if (calibration_part.valid()) {
+    CalibrationPart part = calibration_part.get();
+    setup.calibration = std::move(part.truth);
+    readings = std::move(part.readings);
   }
   if (need_calibration) {
-    const bool same = previous && previous->calibration_readings && previous->calibration_readings_key == readings_key &&
-                      previous->calibration == setup.calibration;
-    setup.calibration_readings = same ? previous->calibration_readings : std::make_shared<CalibrationReadingsCache>();
+    setup.calibration_key = key;
+    setup.calibration_readings = reuse_readings ? previous->calibration_readings : std::make_shared<CalibrationReadingsCache>();
     setup.calibration_readings_key = readings_key;
+    if (readings) {
+      const std::uint64_t run = *options.calibration_run;
+      setup.calibration_readings->get(run, [&] { return std::move(*readings); });
+    }
   }
   setup.physics_s = seconds_since(t0);
   return setup;
@@ -274,15 +313,16 @@ FilterConfig derive_filter_config(const Scenario& s, const FilterSpec& spec, con
   return c;
 }
 
-CalibrationReadings read_calibration_session(const Scenario& s, const VariantSetup& setup, std::uint64_t run) {
-  const sensors::SensorRun sr = sensors::simulate_sensors_session(*setup.calibration, setup.calibration_sensors,
-                                                                  s.seed, run, "calibration");
+CalibrationReadings read_calibration_session(const StaticTruth& truth, const sim::CalibrationSequence& sequence,
+                                             const sensors::SensorSuiteParams& sensors, std::uint64_t seed,
+                                             std::uint64_t run) {
+  const sensors::SensorRun sr = sensors::simulate_sensors_session(truth, sensors, seed, run, "calibration");
   std::vector<ImuSample> imu1, imu2;
   for (const ImuSample& x : sr.stream.imu) (x.imu == ImuId::I1 ? imu1 : imu2).push_back(x);
   CalibrationReadings r;
   r.true_accel_bias_I1 = sr.imu1_turn_on.accel_bias;
   r.true_accel_bias_I2 = sr.imu2_turn_on.accel_bias;
-  for (const sim::CalibrationPose& p : setup.calibration_sequence.poses()) {
+  for (const sim::CalibrationPose& p : sequence.poses()) {
     const auto [b1, e1] = stamp_range(imu1, p.record_start_ns, p.record_end_ns);
     const auto [b2, e2] = stamp_range(imu2, p.record_start_ns, p.record_end_ns);
     if (e1 - b1 < 2 || e2 - b2 < 2) continue;
@@ -317,7 +357,9 @@ std::shared_ptr<const CalibrationReadings> CalibrationReadingsCache::get(std::ui
 CalibrationOutcome estimate_calibration(const Scenario& s, const VariantSetup& setup, std::uint64_t run) {
   CalibrationOutcome out;
   out.estimated = true;
-  const auto make = [&] { return read_calibration_session(s, setup, run); };
+  const auto make = [&] {
+    return read_calibration_session(*setup.calibration, setup.calibration_sequence, setup.calibration_sensors, s.seed, run);
+  };
   const std::shared_ptr<const CalibrationReadings> readings =
       setup.calibration_readings ? setup.calibration_readings->get(run, make)
                                  : std::make_shared<const CalibrationReadings>(make());

@@ -84,14 +84,24 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns);
 // Builds the MuJoCo testbed and records the truth. Throws MujocoError / std::invalid_argument.
 // With `previous` (the setup of an earlier variant) its compiled model is reused, and its
 // calibration truth when the calibration settings agree.
-// `with_calibration` = false skips the calibration sequence (for `otsimu simulate`, which writes
-// only the tracking streams).
+// PrepareOptions: whether to simulate the calibration sequence, and on how many threads.
 // A recorded motion (motion.type recorded) instead records the hand-held rig (models/handheld.xml)
 // along the scenario's fitted recording (sim/recorded_truth.hpp): truth t = 0 is the recording's
 // instant motion.recorded_origin_ns, the step the largest divisor (<= 1 ms) of both IMU periods,
 // no calibration sequence (the loader asks for calibration.source: truth).
+struct PrepareOptions {
+  // false skips the calibration sequence (`otsimu simulate` with the truth calibration, replay).
+  bool with_calibration = true;
+  // 2 or more: the calibration sequence's physics runs on a second thread, on its own World of
+  // the same compiled model, beside the tracking truth (they share no state: the results are
+  // those of one thread).
+  int threads = 1;
+  // Also simulate this run's calibration session there (into the setup's readings cache): what
+  // `otsimu simulate` of one run estimates its calibration from.
+  std::optional<std::uint64_t> calibration_run;
+};
 VariantSetup prepare_variant(const Scenario& scenario, const VariantSetup* previous = nullptr,
-                             bool with_calibration = true);
+                             const PrepareOptions& options = {});
 
 // One run's calibration, estimated from simulated static poses (or taken from the truth).
 struct CalibrationOutcome {
@@ -109,8 +119,11 @@ struct CalibrationOutcome {
   std::vector<Vec3> pose_means_I1, pose_means_I2;  // raw specific force per static pose [m/s^2]
 };
 
-// Simulates one run's calibration session over the static poses and averages each pose.
-CalibrationReadings read_calibration_session(const Scenario& scenario, const VariantSetup& setup, std::uint64_t run);
+// Simulates one run's calibration session over the static poses (`truth`, of `sequence`) with the
+// sensors `sensors` and averages each pose.
+CalibrationReadings read_calibration_session(const StaticTruth& truth, const sim::CalibrationSequence& sequence,
+                                             const sensors::SensorSuiteParams& sensors, std::uint64_t seed,
+                                             std::uint64_t run);
 
 // Runs the calibration sequence's sensors for one run (or takes them from the setup's cache) and
 // fits Eq. (1) and Eq. (2). Throws

@@ -68,8 +68,9 @@ TwinVariantResult run_twin(const Scenario& s, const Recording& real_recording, c
   const auto t0 = std::chrono::steady_clock::now();
   TwinVariantResult out;
   out.label = s.label;
-  const VariantSetup setup =
-      prepare_variant(s, nullptr, /*with_calibration=*/s.calibration.source == CalibrationSpec::Source::kEstimated);
+  PrepareOptions prepare;
+  prepare.with_calibration = s.calibration.source == CalibrationSpec::Source::kEstimated;
+  const VariantSetup setup = prepare_variant(s, nullptr, prepare);
   out.physics_s = setup.physics_s;
 
   // The twin's times are from its recorded motion's t = 0, the real recording's first sample.

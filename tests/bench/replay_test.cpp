@@ -34,7 +34,9 @@ const Simulated& simulated() {
   static const Simulated sim = [] {
     Simulated s;
     s.scenario = load_scenario(kScenario).front();
-    s.setup = prepare_variant(s.scenario, nullptr, /*with_calibration=*/false);
+    PrepareOptions tracking_only;
+    tracking_only.with_calibration = false;
+    s.setup = prepare_variant(s.scenario, nullptr, tracking_only);
     s.run = sensors::simulate_sensors(s.setup.tracking, s.setup.tracking_sensors, s.scenario.seed, 0);
     s.bench = run_once(s.scenario, s.setup, 0, nullptr);
     return s;

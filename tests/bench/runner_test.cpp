@@ -2,7 +2,8 @@
 // (scenario, seed, run): the same for any thread count, for a run made alone or inside a batch,
 // and for a variant whether or not other variants ran before it. parallel_runs' contract, and the
 // filter settings derived from a scenario. Uses tests/cli/data/sweep_small.yaml (truth
-// calibration, 9 s runs: a fraction of a second per variant).
+// calibration, 9 s runs: a fraction of a second per variant) and
+// tests/cli/data/replay_estimated.yaml (a 12-pose calibration sequence estimated per run).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -23,6 +24,7 @@ using namespace otsimu::bench;
 namespace {
 
 const std::filesystem::path kSmall = std::filesystem::path(OTSIMU_SOURCE_DIR) / "tests/cli/data/sweep_small.yaml";
+const std::filesystem::path kEstimated = std::filesystem::path(OTSIMU_SOURCE_DIR) / "tests/cli/data/replay_estimated.yaml";
 
 // Bit-for-bit equality of doubles, NaN equal to NaN (a metric without a value).
 bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -35,6 +37,15 @@ bool same(const FilterRunMetrics& a, const FilterRunMetrics& b) {
          same(a.nees_bias_start, b.nees_bias_start) && same(a.nis_mean, b.nis_mean) && a.nis_count == b.nis_count &&
          a.ots_used_in_window == b.ots_used_in_window && a.diagnostics.ots_accepted == b.diagnostics.ots_accepted &&
          a.diagnostics.ots_gated == b.diagnostics.ots_gated && a.diagnostics.predictions == b.diagnostics.predictions;
+}
+
+bool same(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+bool same(const Quat& a, const Quat& b) { return std::memcmp(a.coeffs().data(), b.coeffs().data(), sizeof(double) * 4) == 0; }
+
+bool same(const TruthSample& a, const TruthSample& b) {
+  return a.t_ns == b.t_ns && same(a.q_OM, b.q_OM) && same(a.p_OM_O, b.p_OM_O) && same(a.q_OI2, b.q_OI2) &&
+         same(a.f_I1_I1, b.f_I1_I1) && same(a.f_I2_I2, b.f_I2_I2) && same(a.omega_I2_I2, b.omega_I2_I2) &&
+         a.sphere_visible_mask == b.sphere_visible_mask;
 }
 
 bool same(const RunMetrics& a, const RunMetrics& b) {
@@ -197,4 +208,43 @@ TEST_CASE("derive_filter_config takes the filters' noise from the scenario's sen
   // The bias floor shrinks with the visible time.
   CHECK(bias_floor_deg_s(s, setup, 8.0) < bias_floor_deg_s(s, setup, 2.0));
   CHECK(std::isinf(bias_floor_deg_s(s, setup, 0.0)));
+}
+
+TEST_CASE("prepare_variant gives the same calibration truth and readings on 1 and 2 threads", "[bench][runner]") {
+  // On two threads the static poses are simulated on their own World beside the tracking truth,
+  // and the asked run's readings of them are made there; on one, after the tracking truth.
+  const Scenario s = load_scenario(kEstimated).front();
+  REQUIRE(s.calibration.source == CalibrationSpec::Source::kEstimated);
+  PrepareOptions one;
+  one.threads = 1;
+  PrepareOptions two;
+  two.threads = 2;
+  two.calibration_run = 3;
+  const VariantSetup a = prepare_variant(s, nullptr, one);
+  const VariantSetup b = prepare_variant(s, nullptr, two);
+  REQUIRE(a.calibration);
+  REQUIRE(b.calibration);
+  REQUIRE(a.calibration->poses.size() == 12);
+  REQUIRE(b.calibration->poses.size() == a.calibration->poses.size());
+  for (std::size_t i = 0; i < a.calibration->poses.size(); ++i) {
+    CHECK(same(a.calibration->poses[i].sample, b.calibration->poses[i].sample));
+    CHECK(a.calibration->poses[i].settle_steps == b.calibration->poses[i].settle_steps);
+  }
+  REQUIRE(a.tracking.samples.size() == b.tracking.samples.size());
+  CHECK(same(a.tracking.samples.back(), b.tracking.samples.back()));
+  // Run 3's readings came from the calibration thread: the cache holds them before anyone asks.
+  bool made = false;
+  const auto cached = b.calibration_readings->get(3, [&] {
+    made = true;
+    return CalibrationReadings{};
+  });
+  CHECK_FALSE(made);
+  const CalibrationOutcome ca = estimate_calibration(s, a, 3);
+  const CalibrationOutcome cb = estimate_calibration(s, b, 3);
+  CHECK(same(ca.fusion.q_MI2, cb.fusion.q_MI2));
+  CHECK(same(ca.fusion.accel_bias_I2, cb.fusion.accel_bias_I2));
+  CHECK(same(ca.fusion.accel_bias_I1, cb.fusion.accel_bias_I1));
+  REQUIRE(cached->poses.size() == 12);
+  // Another run is made on demand as before.
+  CHECK(same(estimate_calibration(s, a, 4).fusion.q_OI1, estimate_calibration(s, b, 4).fusion.q_OI1));
 }

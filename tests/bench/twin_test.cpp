@@ -37,7 +37,9 @@ struct Real {
   ReplaySettings settings;
 };
 Real real_rig(const Scenario& s, const Scenario& sensors, std::uint64_t run = 900) {
-  const VariantSetup setup = prepare_variant(s, nullptr, false);
+  PrepareOptions tracking_only;
+  tracking_only.with_calibration = false;
+  const VariantSetup setup = prepare_variant(s, nullptr, tracking_only);
   PreparedRun pr = prepare_run(s, setup, run);
   Real r;
   r.recording.stream = std::move(pr.sensors.stream);
