@@ -24,6 +24,7 @@ add_library(otsimu_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/sim/sensors/occlusion.cpp
   ${PROJECT_SOURCE_DIR}/sim/sensors/ots_model.cpp
   ${PROJECT_SOURCE_DIR}/sim/sensors/stream.cpp
+  ${PROJECT_SOURCE_DIR}/sim/sensors/stream_writer.cpp
   ${PROJECT_SOURCE_DIR}/sim/recorded_motion.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/recorded_source_unavailable.cpp)
 target_include_directories(otsimu_fuzz_loaders PUBLIC ${PROJECT_SOURCE_DIR})

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <stdexcept>
 #include <string>
 
@@ -270,6 +271,22 @@ std::string when(TimeNs t_ns, bool warmup) {
 
 void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const TruthRecordOptions& options,
                   TruthTrajectory& truth) {
+  // A reader of options.progress learns of the end on every path out; on a failure the caller
+  // may free the samples, so the readers are stopped first (TruthProgress::abandon).
+  struct Publisher {
+    TruthProgress* progress;
+    const std::vector<TruthSample>& samples;
+    bool started = false;
+    int exceptions = std::uncaught_exceptions();
+    ~Publisher() {
+      if (!progress) return;
+      if (std::uncaught_exceptions() > exceptions) {
+        progress->abandon();
+      } else {
+        progress->finish(started ? samples.size() : 0);
+      }
+    }
+  } publisher{options.progress, truth.samples};
   options.validate();
   World& world = testbed.world();
   const TimeNs dt = world.timestep_ns();
@@ -308,6 +325,10 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
   truth.dt_ns = dt;
   truth.samples.reserve(static_cast<std::size_t>(n_samples));
   advise_huge_pages(truth.samples.data(), truth.samples.capacity() * sizeof(TruthSample));
+  // The reservation holds every sample: the storage never moves while a reader follows it.
+  if (options.progress) options.progress->start(truth.samples.data());
+  publisher.started = true;
+  constexpr std::size_t kPublishEvery = 1000;
 
   std::int64_t k = -n_warmup;
   try {
@@ -324,6 +345,7 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
       sampler.step_and_sample(t, s);
       if (options.line_of_sight && k % los_every == 0) los_mask = testbed.line_of_sight_mask();
       s.sphere_visible_mask = los_mask;
+      if (options.progress && truth.samples.size() % kPublishEvery == 0) options.progress->publish(truth.samples.size());
     }
   } catch (const MujocoError& e) {
     // The World counts time from its reset; say where this was on the recording's clock too.

@@ -57,6 +57,9 @@ struct TruthRecordOptions {
   // only looks every 50 ms, so 5-10 ms saves most of the cost (~1 us per evaluation).
   TimeNs line_of_sight_period_ns = 1'000'000;
   bool mujoco_sensors = false;     // f and omega from the model's accelerometer/gyro sensors
+  // When set, the samples are published there as they are recorded (every 1000 and at the end;
+  // finished also when the recording fails), for a reader on another thread.
+  TruthProgress* progress = nullptr;
 
   // Throws std::invalid_argument naming the field and value.
   void validate() const;

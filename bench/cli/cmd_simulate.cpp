@@ -1,6 +1,7 @@
 // otsimu simulate: one scenario variant's sample streams and truth as CSV.
 #include <future>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "bench/cli/cli_common.hpp"
@@ -48,26 +49,32 @@ int run_simulate(const Args& args) {
   OutputDir out(args.get("out"));
   const auto run = static_cast<std::uint64_t>(args.get_int("run"));
   // On two cores the calibration sequence (simulated only when the bench would estimate from it)
-  // and this run's readings of it run beside the tracking physics, and truth.csv is written
-  // beside the sensors. The files are those of one thread.
+  // and this run's readings of it run beside the tracking physics, and truth.csv is written as
+  // the truth is recorded. The files are those of one thread.
   const bool estimated = s.calibration.source == bench::CalibrationSpec::Source::kEstimated;
   const bool two_threads = std::thread::hardware_concurrency() >= 2;
+  const bool stream_truth = two_threads && s.motion.type != bench::MotionSpec::Type::kRecorded;
+  TruthProgress progress;
+  std::optional<bench::VariantSetup> setup;
+  std::future<void> truth_csv;  // declared after `setup`: on every path joined before it is freed
+  if (stream_truth) {
+    truth_csv = std::async(std::launch::async,
+                           [&progress, path = out.file("truth.csv")] { sensors::write_truth_csv(path, progress); });
+  }
   bench::PrepareOptions prepare;
   prepare.with_calibration = estimated;
   prepare.threads = two_threads ? 2 : 1;
   prepare.calibration_run = run;
-  const bench::VariantSetup setup = bench::prepare_variant(s, nullptr, prepare);
-  const auto write_truth = [&, path = out.file("truth.csv")] { sensors::write_truth_csv(path, setup.tracking.samples); };
-  std::future<void> truth_csv;  // joins before `setup` goes, on every path
-  if (two_threads) truth_csv = std::async(std::launch::async, write_truth);
-  const bench::PreparedRun pr = bench::prepare_run(s, setup, run);  // the bench's streams and calibration
+  prepare.truth_progress = stream_truth ? &progress : nullptr;
+  setup = bench::prepare_variant(s, nullptr, prepare);
+  const bench::PreparedRun pr = bench::prepare_run(s, *setup, run);  // the bench's streams and calibration
   const sensors::SensorRun& sr = pr.sensors;
   sensors::write_imu_csv(out.file("imu.csv"), sr.stream.imu);
   sensors::write_ots_csv(out.file("ots.csv"), sr.stream.ots, sr.stream.ots_reason);
-  if (truth_csv.valid()) {
+  if (stream_truth) {
     truth_csv.get();
   } else {
-    write_truth();
+    sensors::write_truth_csv(out.file("truth.csv"), setup->tracking.samples);
   }
   write_text_file(out.file("calibration.yaml"), replay_calibration_yaml(s, run, pr.filter_calibration));
   if (interrupted()) throw Interrupted{};
@@ -75,7 +82,7 @@ int run_simulate(const Args& args) {
   std::size_t visible = 0;
   for (const OtsSample& o : sr.stream.ots) visible += o.visible ? 1 : 0;
   std::cout << s.name << " [" << s.label << "] run " << run << ": " << sr.stream.imu.size() << " IMU samples, "
-            << sr.stream.ots.size() << " OTS frames (" << visible << " visible), " << setup.tracking.samples.size()
+            << sr.stream.ots.size() << " OTS frames (" << visible << " visible), " << setup->tracking.samples.size()
             << " truth samples over " << s.duration_s() << " s -> " << out.out().string() << "\n";
   return kExitOk;
 }

@@ -164,9 +164,20 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
 }
 
 VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, const PrepareOptions& options) {
-  if (s.motion.type == MotionSpec::Type::kRecorded) return prepare_recorded_variant(s, previous);
+  if (s.motion.type == MotionSpec::Type::kRecorded) {
+    if (options.truth_progress) throw std::invalid_argument("prepare_variant: truth_progress is not for a recorded motion");
+    return prepare_recorded_variant(s, previous);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   VariantSetup setup;
+  // A failure frees setup.tracking's samples: a reader following them stops first.
+  struct AbandonOnFailure {
+    TruthProgress* progress;
+    int exceptions = std::uncaught_exceptions();
+    ~AbandonOnFailure() {
+      if (progress && std::uncaught_exceptions() > exceptions) progress->abandon();
+    }
+  } abandon_on_failure{options.truth_progress};
   // The model is compiled once per run of the harness, then shared (fresh data per variant).
   sim::World world = previous && previous->model && !marker_is_mocap(previous->model)
                          ? sim::World(previous->model, sim::default_testbed_model_path())
@@ -243,7 +254,9 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, co
   // Exposures fall on multiples of the OTS period; a 5 ms grid keeps the hand's edge within 5 ms.
   opt.line_of_sight_period_ns = 5'000'000;
   for (const auto& [t, p] : s.hand.path) opt.hand.push_back({s_to_ns(t), p});
+  opt.progress = options.truth_progress;
   setup.tracking = sim::record_truth(testbed, tracking_trajectory(s), opt);
+  opt.progress = nullptr;
   setup.tracking_options = opt;
   setup.tracking_start_ns = s_to_ns(s.rest_s);
   setup.occlusion_start_ns = s_to_ns(s.occlusion_start_s());

@@ -99,6 +99,10 @@ struct PrepareOptions {
   // Also simulate this run's calibration session there (into the setup's readings cache): what
   // `otsimu simulate` of one run estimates its calibration from.
   std::optional<std::uint64_t> calibration_run;
+  // When set, the tracking truth is published here as it is recorded, for a reader on another
+  // thread (TruthProgress: the returned setup's tracking.samples are that storage, and a failure
+  // abandons it before it is freed). Not for a recorded motion.
+  TruthProgress* truth_progress = nullptr;
 };
 VariantSetup prepare_variant(const Scenario& scenario, const VariantSetup* previous = nullptr,
                              const PrepareOptions& options = {});

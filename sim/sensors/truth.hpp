@@ -3,6 +3,7 @@
 // Filled by the MuJoCo world (sim/) or by an analytic trajectory (tests), so sensor models never
 // need MuJoCo.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -39,6 +40,69 @@ struct TruthTrajectory {
   TimeNs dt_ns = 1'000'000;          // physics step
   RigGeometry rig;
   std::vector<TruthSample> samples;  // samples[k].t_ns == k * dt_ns
+};
+
+// A truth trajectory being recorded, as another thread sees it (sim::record_truth publishes to
+// it, sensors::write_truth_csv writes the samples meanwhile): the first count of the samples at
+// data() are complete and never change again. The recorder publishes with release order, and a
+// reader's acquire load of the count makes those samples visible.
+//
+// Lifetime: the storage must outlive every reader. A successful recording hands its storage on
+// (a std::vector keeps its buffer when moved) to an owner that joins the reader before freeing
+// it. On every path that frees the storage early (a failure), its owner first calls abandon(),
+// which tells the readers to stop and waits until none is left reading.
+class TruthProgress {
+ public:
+  struct Seen {
+    std::size_t count;
+    bool finished;  // the recording has ended (or failed): no sample will follow
+  };
+  // Recorder: the storage (fixed for the recording: reserved up front), then the count so far.
+  void start(const TruthSample* data) noexcept { data_.store(data, std::memory_order_relaxed); }
+  void publish(std::size_t count) noexcept { set(count); }
+  void finish(std::size_t count) noexcept { set(count | kFinished); }
+  // The storage is about to be freed: finished with no sample, then wait for the readers to go.
+  void abandon() noexcept {
+    set(kFinished);
+    for (int r = readers_.load(); r != 0; r = readers_.load()) readers_.wait(r);
+  }
+
+  // Reader: one Reading for the whole time a thread reads the samples.
+  class Reading {
+   public:
+    explicit Reading(const TruthProgress& p) noexcept : p_(p) { p_.readers_.fetch_add(1); }
+    ~Reading() {
+      p_.readers_.fetch_sub(1);
+      p_.readers_.notify_all();
+    }
+    Reading(const Reading&) = delete;
+    Reading& operator=(const Reading&) = delete;
+    // Blocks until more than `seen` samples are complete or the recording has finished.
+    Seen wait_beyond(std::size_t seen) const noexcept {
+      std::uint64_t v = p_.state_.load();
+      while (v == seen) {  // not finished (the flag makes the value differ), nothing new
+        p_.state_.wait(v);
+        v = p_.state_.load();
+      }
+      return {static_cast<std::size_t>(v & ~kFinished), (v & kFinished) != 0};
+    }
+    const TruthSample* data() const noexcept { return p_.data_.load(std::memory_order_relaxed); }
+
+   private:
+    const TruthProgress& p_;
+  };
+
+ private:
+  static constexpr std::uint64_t kFinished = std::uint64_t{1} << 63;
+  // Sequentially consistent, with the readers' count: a reader that registers after abandon()
+  // looked for readers sees the abandoned state, one that registered before is waited for.
+  void set(std::uint64_t v) noexcept {
+    state_.store(v);
+    state_.notify_all();
+  }
+  std::atomic<const TruthSample*> data_{nullptr};
+  std::atomic<std::uint64_t> state_{0};
+  mutable std::atomic<int> readers_{0};
 };
 
 // The truth of a sequence of static poses (the calibration's): constant over each pose's interval

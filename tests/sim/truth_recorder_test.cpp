@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <thread>
 
 #include "fusion/so3.hpp"
 #include "sim/truth_recorder.hpp"
@@ -332,4 +333,39 @@ TEST_CASE("hand_position_at interpolates and holds", "[sim][truth]") {
   CHECK((hand_position_at(w, 150, park) - Vec3(0.5, 1, 1.5)).norm() < 1e-15);
   CHECK(hand_position_at(w, 200, park) == Vec3(5, 5, 5));  // a jump: the later waypoint wins
   CHECK(hand_position_at(w, 999, park) == Vec3(5, 5, 5));
+}
+
+TEST_CASE("record_truth publishes its samples as it goes and finishes, also when it fails", "[sim][truth]") {
+  World w = testbed_world();
+  const StageTrajectory traj = StageTrajectory::sine(10.0 * kRadPerDeg, 5.0);
+  TruthProgress progress;
+  TruthRecordOptions o = short_run(2.5, 0.1);
+  o.progress = &progress;
+  std::size_t seen_at_most = 0, updates = 0;
+  TruthProgress::Seen last{0, false};
+  std::thread reader([&] {
+    const TruthProgress::Reading r(progress);
+    for (last = r.wait_beyond(0); !last.finished; last = r.wait_beyond(last.count)) {
+      seen_at_most = std::max(seen_at_most, last.count);
+      ++updates;
+    }
+  });
+  const TruthTrajectory t = record_truth(w, traj, o);
+  reader.join();
+  CHECK(last.finished);
+  CHECK(last.count == t.samples.size());  // 2501: published every 1000, then the end
+  CHECK(updates >= 1);
+  CHECK(seen_at_most <= 2000);
+
+  // Bad options fail before any sample: a waiting reader is released, with nothing to read.
+  TruthProgress failed;
+  TruthRecordOptions bad = short_run(1.0);
+  bad.line_of_sight_period_ns = 1'500'000;  // not a whole number of steps
+  bad.progress = &failed;
+  TruthProgress::Seen end{1, false};
+  std::thread waiting([&] { end = TruthProgress::Reading(failed).wait_beyond(0); });
+  CHECK_THROWS_AS(record_truth(w, traj, bad), std::invalid_argument);
+  waiting.join();
+  CHECK(end.finished);
+  CHECK(end.count == 0);
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <unistd.h>
 
 #include "sim/sensors/analytic_trajectory.hpp"
@@ -313,4 +314,52 @@ TEST_CASE("A second session of a run keeps the turn-on draws and redraws the noi
   CHECK(format_imu_csv(plain.stream.imu) == format_imu_csv(track.stream.imu));
   CHECK(simulate_sensors_session(ten_seconds(), p, 5, 3, "calibration").imu2_turn_on.gyro_bias !=
         track.imu2_turn_on.gyro_bias);
+}
+
+namespace {
+std::string file_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+}  // namespace
+
+TEST_CASE("truth.csv written while the truth is published in chunks equals the one written at once", "[stream][csv]") {
+  const std::vector<TruthSample>& samples = ten_seconds().samples;
+  const auto dir = temp_dir("progress");
+  write_truth_csv(dir / "whole.csv", samples);
+  // A recorder that publishes uneven chunks (one sample, then growing), a reader that writes them.
+  TruthProgress progress;
+  std::thread reader([&] { write_truth_csv(dir / "streamed.csv", progress); });
+  progress.start(samples.data());
+  std::size_t n = 0;
+  for (std::size_t chunk = 1; n < samples.size(); chunk = chunk * 3 + 1) {
+    n = std::min(samples.size(), n + chunk);
+    if (n < samples.size()) progress.publish(n);
+  }
+  progress.finish(samples.size());
+  reader.join();
+  const std::string whole = file_text(dir / "whole.csv");
+  CHECK(whole.size() > samples.size() * 100);
+  CHECK(file_text(dir / "streamed.csv") == whole);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("An abandoned recording stops its reader before abandon returns", "[stream][csv]") {
+  const std::vector<TruthSample>& samples = ten_seconds().samples;
+  const auto dir = temp_dir("abandon");
+  TruthProgress progress;
+  progress.start(samples.data());
+  progress.publish(2500);
+  std::thread reader([&] { write_truth_csv(dir / "partial.csv", progress); });
+  progress.abandon();  // returns only once the reader has left: the samples could be freed now
+  reader.join();
+  // It wrote at most what was published, and no row past it.
+  const std::string text = file_text(dir / "partial.csv");
+  const auto rows = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+  CHECK(rows >= 1);
+  CHECK(rows <= 2501);
+  // A reader that starts after the abandonment reads nothing.
+  write_truth_csv(dir / "late.csv", progress);
+  CHECK(file_text(dir / "late.csv") == std::string(kTruthCsvHeader) + "\n");
+  std::filesystem::remove_all(dir);
 }
