@@ -45,7 +45,20 @@ find_package(nlohmann_json 3.11 REQUIRED)
 # program, so C is enabled, though the project compiles no C. hdf5::hdf5 is visible to bench
 # (which links it privately) and to the tests (which write small HDF5 files).
 enable_language(C)
+# Debian's shared libhdf5 loads libcurl, GnuTLS, OpenSSL, Kerberos and ~25 more libraries for its
+# S3 driver: 10 ms of every otsimu command's start-up (`otsimu help`: 20 -> 10 ms). Its static
+# archive (libhdf5-dev) links only the objects otsimu calls, and --as-needed then drops the
+# libraries nothing references.
+option(OTSIMU_HDF5_STATIC "Link Debian's static libhdf5.a (faster start-up of every command)" ON)
+set(HDF5_USE_STATIC_LIBRARIES ${OTSIMU_HDF5_STATIC})
 find_package(HDF5 REQUIRED COMPONENTS C)
+if(OTSIMU_HDF5_STATIC)
+  # FindHDF5's imported target names only libhdf5.a: its own dependencies go with it.
+  set(otsimu_hdf5_deps ${HDF5_C_LIBRARIES})
+  list(FILTER otsimu_hdf5_deps EXCLUDE REGEX "libhdf5[.]a$")
+  set_property(TARGET hdf5::hdf5 APPEND PROPERTY INTERFACE_LINK_LIBRARIES ${otsimu_hdf5_deps})
+  add_link_options(LINKER:--as-needed)
+endif()
 
 # Paths the binaries need at run time (models, scenarios, the shared recordings for tests).
 set(OTSIMU_SOURCE_DIR "${PROJECT_SOURCE_DIR}")
