@@ -28,7 +28,10 @@
 // read-only model (`Model`, the compiled MJCF) and its own run data. Many Worlds may run one model,
 // on any threads (MuJoCo only reads mjModel while stepping); clone() shares the model and copies the
 // data. A World that changes its physics options (mutable_model()) first gets a private copy of the
-// model, so no other World sees the change.
+// model, so no other World sees the change. One exception to the threads: MuJoCo 2.2.2 formats a
+// warning's text (mju_warningText) into one process-wide buffer, so two Worlds that warn at the
+// same instant may garble each other's message; a warning already fails the step (above), so
+// this only touches the text of a failure.
 //
 // One World per thread: MuJoCo is deterministic for a given model, data and sequence of inputs,
 // so equal inputs give bit-identical results.

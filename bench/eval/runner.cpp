@@ -164,13 +164,9 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
 }
 
 VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, const PrepareOptions& options) {
-  if (s.motion.type == MotionSpec::Type::kRecorded) {
-    if (options.truth_progress) throw std::invalid_argument("prepare_variant: truth_progress is not for a recorded motion");
-    return prepare_recorded_variant(s, previous);
-  }
-  const auto t0 = std::chrono::steady_clock::now();
   VariantSetup setup;
-  // A failure frees setup.tracking's samples: a reader following them stops first.
+  // A failure frees setup.tracking's samples (or never makes them): a reader following them
+  // stops first. Declared after `setup`, so it runs before the samples go.
   struct AbandonOnFailure {
     TruthProgress* progress;
     int exceptions = std::uncaught_exceptions();
@@ -178,6 +174,11 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, co
       if (progress && std::uncaught_exceptions() > exceptions) progress->abandon();
     }
   } abandon_on_failure{options.truth_progress};
+  if (s.motion.type == MotionSpec::Type::kRecorded) {
+    if (options.truth_progress) throw std::invalid_argument("prepare_variant: truth_progress is not for a recorded motion");
+    return prepare_recorded_variant(s, previous);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
   // The model is compiled once per run of the harness, then shared (fresh data per variant).
   sim::World world = previous && previous->model && !marker_is_mocap(previous->model)
                          ? sim::World(previous->model, sim::default_testbed_model_path())

@@ -141,7 +141,8 @@ void write_ots_csv(const std::filesystem::path& path, std::span<const OtsSample>
                    std::span<const OtsHidden> reasons = {});
 void write_truth_csv(const std::filesystem::path& path, std::span<const TruthSample> samples);
 // The same text, written while the truth is recorded on another thread: each published chunk as
-// it comes; returns once the recording has finished (a failed one leaves a partial file).
+// it comes; returns once the recording has finished. An abandoned (failed) recording throws
+// std::runtime_error and leaves a partial file.
 void write_truth_csv(const std::filesystem::path& path, const TruthProgress& progress);
 // imu.csv and ots.csv (with reasons when the stream has them) into `dir`, which must exist.
 void write_stream_csv(const std::filesystem::path& dir, const SampleStream& stream);

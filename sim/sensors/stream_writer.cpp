@@ -299,6 +299,7 @@ void write_truth_csv(const std::filesystem::path& path, const TruthProgress& pro
     for (;;) {
       const TruthProgress::Seen seen = reading.wait_beyond(written);
       const TruthSample* samples = reading.data();
+      if (seen.abandoned) throw std::runtime_error("cannot write " + path.string() + ": the recording failed");
       for (; written < seen.count; ++written) e.add([&](char* p) { return w.row(p, samples[written]); });
       if (seen.finished) break;
     }

@@ -47,15 +47,17 @@ struct TruthTrajectory {
 // data() are complete and never change again. The recorder publishes with release order, and a
 // reader's acquire load of the count makes those samples visible.
 //
-// Lifetime: the storage must outlive every reader. A successful recording hands its storage on
-// (a std::vector keeps its buffer when moved) to an owner that joins the reader before freeing
-// it. On every path that frees the storage early (a failure), its owner first calls abandon(),
-// which tells the readers to stop and waits until none is left reading.
+// Lifetime: the storage, and the TruthProgress itself, must outlive every reader thread (join
+// it). A successful recording hands its storage on (a std::vector keeps its buffer when moved)
+// to an owner that joins the reader before freeing it. On every path that frees the storage
+// early (a failure), its owner first calls abandon(), which tells the readers to stop (they see
+// `abandoned`) and waits until none is left reading.
 class TruthProgress {
  public:
   struct Seen {
     std::size_t count;
-    bool finished;  // the recording has ended (or failed): no sample will follow
+    bool finished;   // the recording has ended: no sample will follow
+    bool abandoned;  // ... and failed: count is 0, the storage is about to be freed
   };
   // Recorder: the storage (fixed for the recording: reserved up front), then the count so far.
   void start(const TruthSample* data) noexcept { data_.store(data, std::memory_order_relaxed); }
@@ -63,7 +65,7 @@ class TruthProgress {
   void finish(std::size_t count) noexcept { set(count | kFinished); }
   // The storage is about to be freed: finished with no sample, then wait for the readers to go.
   void abandon() noexcept {
-    set(kFinished);
+    set(kFinished | kAbandoned);
     for (int r = readers_.load(); r != 0; r = readers_.load()) readers_.wait(r);
   }
 
@@ -84,7 +86,7 @@ class TruthProgress {
         p_.state_.wait(v);
         v = p_.state_.load();
       }
-      return {static_cast<std::size_t>(v & ~kFinished), (v & kFinished) != 0};
+      return {static_cast<std::size_t>(v & ~(kFinished | kAbandoned)), (v & kFinished) != 0, (v & kAbandoned) != 0};
     }
     const TruthSample* data() const noexcept { return p_.data_.load(std::memory_order_relaxed); }
 
@@ -94,6 +96,7 @@ class TruthProgress {
 
  private:
   static constexpr std::uint64_t kFinished = std::uint64_t{1} << 63;
+  static constexpr std::uint64_t kAbandoned = std::uint64_t{1} << 62;
   // Sequentially consistent, with the readers' count: a reader that registers after abandon()
   // looked for readers sees the abandoned state, one that registered before is waited for.
   void set(std::uint64_t v) noexcept {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "bench/eval/runner.hpp"
 #include "bench/io/hdf5_recording.hpp"
@@ -274,4 +275,19 @@ TEST_CASE("BROAD 03: the ideal gyro along the optical trajectory follows the tri
                                        << std::sqrt(sq_g / static_cast<double>(n_f)) << " m/s^2, mean " << mean.transpose());
   CHECK(sq_f < 0.36 * sq_g);  // the RMS at most 0.6 of gravity alone's
   CHECK(mean.norm() < 0.15);
+}
+
+TEST_CASE("prepare_variant refuses to stream a recorded motion's truth and releases the waiting reader", "[bench][recorded]") {
+  otsimu::testing::TempDir dir("recorded");
+  write_truth_csv(dir.path / "rec", 8.0);
+  const Scenario s = load_scenario(write(dir.path / "s.yaml", recorded_yaml("file: rec/truth.csv, format: otsimu"))).front();
+  TruthProgress progress;
+  TruthProgress::Seen seen{1, false, false};
+  std::thread reader([&] { seen = TruthProgress::Reading(progress).wait_beyond(0); });
+  PrepareOptions o;
+  o.truth_progress = &progress;
+  CHECK_THROWS_WITH(prepare_variant(s, nullptr, o), Catch::Matchers::Contains("not for a recorded motion"));
+  reader.join();  // would hang if nothing told the reader
+  CHECK(seen.abandoned);
+  CHECK(seen.count == 0);
 }

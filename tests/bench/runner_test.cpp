@@ -43,9 +43,10 @@ bool same(const Vec3& a, const Vec3& b) { return std::memcmp(a.data(), b.data(),
 bool same(const Quat& a, const Quat& b) { return std::memcmp(a.coeffs().data(), b.coeffs().data(), sizeof(double) * 4) == 0; }
 
 bool same(const TruthSample& a, const TruthSample& b) {
-  return a.t_ns == b.t_ns && same(a.q_OM, b.q_OM) && same(a.p_OM_O, b.p_OM_O) && same(a.q_OI2, b.q_OI2) &&
-         same(a.f_I1_I1, b.f_I1_I1) && same(a.f_I2_I2, b.f_I2_I2) && same(a.omega_I2_I2, b.omega_I2_I2) &&
-         a.sphere_visible_mask == b.sphere_visible_mask;
+  return a.t_ns == b.t_ns && same(a.q_OM, b.q_OM) && same(a.p_OM_O, b.p_OM_O) && same(a.q_OI1, b.q_OI1) &&
+         same(a.q_OI2, b.q_OI2) && same(a.omega_I1_I1, b.omega_I1_I1) && same(a.omega_I2_I2, b.omega_I2_I2) &&
+         same(a.f_I1_I1, b.f_I1_I1) && same(a.f_I2_I2, b.f_I2_I2) && same(a.p_OT_O, b.p_OT_O) &&
+         same(a.stage_angle_rad, b.stage_angle_rad) && a.sphere_visible_mask == b.sphere_visible_mask;
 }
 
 bool same(const RunMetrics& a, const RunMetrics& b) {
@@ -231,7 +232,8 @@ TEST_CASE("prepare_variant gives the same calibration truth and readings on 1 an
     CHECK(a.calibration->poses[i].settle_steps == b.calibration->poses[i].settle_steps);
   }
   REQUIRE(a.tracking.samples.size() == b.tracking.samples.size());
-  CHECK(same(a.tracking.samples.back(), b.tracking.samples.back()));
+  CHECK(std::equal(a.tracking.samples.begin(), a.tracking.samples.end(), b.tracking.samples.begin(),
+                   [](const TruthSample& x, const TruthSample& y) { return same(x, y); }));
   // Run 3's readings came from the calibration thread: the cache holds them before anyone asks.
   bool made = false;
   const auto cached = b.calibration_readings->get(3, [&] {

@@ -341,31 +341,31 @@ TEST_CASE("record_truth publishes its samples as it goes and finishes, also when
   TruthProgress progress;
   TruthRecordOptions o = short_run(2.5, 0.1);
   o.progress = &progress;
-  std::size_t seen_at_most = 0, updates = 0;
-  TruthProgress::Seen last{0, false};
+  bool chunks_of_1000 = true;
+  TruthProgress::Seen last{0, false, false};
   std::thread reader([&] {
     const TruthProgress::Reading r(progress);
-    for (last = r.wait_beyond(0); !last.finished; last = r.wait_beyond(last.count)) {
-      seen_at_most = std::max(seen_at_most, last.count);
-      ++updates;
-    }
+    // How many chunks this thread sees depends on when it runs; each is a multiple of 1000.
+    for (last = r.wait_beyond(0); !last.finished; last = r.wait_beyond(last.count))
+      chunks_of_1000 = chunks_of_1000 && last.count % 1000 == 0;
   });
   const TruthTrajectory t = record_truth(w, traj, o);
   reader.join();
+  CHECK(chunks_of_1000);
   CHECK(last.finished);
+  CHECK_FALSE(last.abandoned);
   CHECK(last.count == t.samples.size());  // 2501: published every 1000, then the end
-  CHECK(updates >= 1);
-  CHECK(seen_at_most <= 2000);
 
   // Bad options fail before any sample: a waiting reader is released, with nothing to read.
   TruthProgress failed;
   TruthRecordOptions bad = short_run(1.0);
   bad.line_of_sight_period_ns = 1'500'000;  // not a whole number of steps
   bad.progress = &failed;
-  TruthProgress::Seen end{1, false};
+  TruthProgress::Seen end{1, false, false};
   std::thread waiting([&] { end = TruthProgress::Reading(failed).wait_beyond(0); });
   CHECK_THROWS_AS(record_truth(w, traj, bad), std::invalid_argument);
   waiting.join();
   CHECK(end.finished);
+  CHECK(end.abandoned);
   CHECK(end.count == 0);
 }

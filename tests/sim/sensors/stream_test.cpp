@@ -350,16 +350,22 @@ TEST_CASE("An abandoned recording stops its reader before abandon returns", "[st
   TruthProgress progress;
   progress.start(samples.data());
   progress.publish(2500);
-  std::thread reader([&] { write_truth_csv(dir / "partial.csv", progress); });
+  std::string error;
+  std::thread reader([&] {
+    try {
+      write_truth_csv(dir / "partial.csv", progress);
+    } catch (const std::runtime_error& e) {
+      error = e.what();
+    }
+  });
   progress.abandon();  // returns only once the reader has left: the samples could be freed now
   reader.join();
-  // It wrote at most what was published, and no row past it.
+  // The writer says so, having written at most what was published.
+  CHECK_THAT(error, Catch::Matchers::Contains("partial.csv") && Catch::Matchers::Contains("the recording failed"));
   const std::string text = file_text(dir / "partial.csv");
   const auto rows = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
-  CHECK(rows >= 1);
   CHECK(rows <= 2501);
-  // A reader that starts after the abandonment reads nothing.
-  write_truth_csv(dir / "late.csv", progress);
-  CHECK(file_text(dir / "late.csv") == std::string(kTruthCsvHeader) + "\n");
+  // A reader that starts after the abandonment reads nothing and says so.
+  CHECK_THROWS_AS(write_truth_csv(dir / "late.csv", progress), std::runtime_error);
   std::filesystem::remove_all(dir);
 }
