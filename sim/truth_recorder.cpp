@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cmath>
 #include <cstdint>
-#include <exception>
 #include <stdexcept>
 #include <string>
 
@@ -271,22 +270,9 @@ std::string when(TimeNs t_ns, bool warmup) {
 
 void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const TruthRecordOptions& options,
                   TruthTrajectory& truth) {
-  // A reader of options.progress learns of the end on every path out; on a failure the caller
-  // may free the samples, so the readers are stopped first (TruthProgress::abandon).
-  struct Publisher {
-    TruthProgress* progress;
-    const std::vector<TruthSample>& samples;
-    bool started = false;
-    int exceptions = std::uncaught_exceptions();
-    ~Publisher() {
-      if (!progress) return;
-      if (std::uncaught_exceptions() > exceptions) {
-        progress->abandon();
-      } else {
-        progress->finish(started ? samples.size() : 0);
-      }
-    }
-  } publisher{options.progress, truth.samples};
+  // A reader of options.progress learns of the end on every path out: finish() at the end, and
+  // on a failure (the caller may free the samples) abandon(), which stops the readers first.
+  const TruthProgress::AbandonOnUnwind abandon_on_failure(options.progress);
   options.validate();
   World& world = testbed.world();
   const TimeNs dt = world.timestep_ns();
@@ -327,7 +313,6 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
   advise_huge_pages(truth.samples.data(), truth.samples.capacity() * sizeof(TruthSample));
   // The reservation holds every sample: the storage never moves while a reader follows it.
   if (options.progress) options.progress->start(truth.samples.data());
-  publisher.started = true;
   constexpr std::size_t kPublishEvery = 1000;
 
   std::int64_t k = -n_warmup;
@@ -352,6 +337,7 @@ void record_truth(Testbed& testbed, const StageTrajectory& trajectory, const Tru
     throw MujocoError(when(k * dt, k < 0) + std::string(e.what()));
   }
   truth.rig = rig_at_start(testbed, ots_pose_at(options.ots, options.ots_changes, 0, testbed));
+  if (options.progress) options.progress->finish(truth.samples.size());
 }
 
 void StaticPoseOptions::validate() const {

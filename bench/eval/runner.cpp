@@ -80,11 +80,11 @@ bool marker_is_mocap(const sim::Model& model) {
   return b >= 0 && model->body_mocapid[b] >= 0;
 }
 
-// The OTS sensor model's settings and the IMUs' truth at their readings: what every variant
-// derives from its tracking truth.
 // The calibration session's sensors: no scheduled occlusion, no drop-outs.
 sensors::SensorSuiteParams calibration_sensor_params(const Scenario& s) { return {s.imu1, s.imu2, ots_params(s.ots)}; }
 
+// The OTS sensor model's settings and the IMUs' truth at their readings: what every variant
+// derives from its tracking truth.
 void prepare_sensors(const Scenario& s, VariantSetup& setup) {
   sensors::OtsParams ots = ots_params(s.ots);
   if (s.experiment == Experiment::kTracking) {
@@ -166,14 +166,8 @@ const TruthSample& truth_on_grid(const TruthTrajectory& truth, TimeNs t_ns) {
 VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, const PrepareOptions& options) {
   VariantSetup setup;
   // A failure frees setup.tracking's samples (or never makes them): a reader following them
-  // stops first. Declared after `setup`, so it runs before the samples go.
-  struct AbandonOnFailure {
-    TruthProgress* progress;
-    int exceptions = std::uncaught_exceptions();
-    ~AbandonOnFailure() {
-      if (progress && std::uncaught_exceptions() > exceptions) progress->abandon();
-    }
-  } abandon_on_failure{options.truth_progress};
+  // stops first.
+  const TruthProgress::AbandonOnUnwind abandon_on_failure(options.truth_progress);
   if (s.motion.type == MotionSpec::Type::kRecorded) {
     if (options.truth_progress) throw std::invalid_argument("prepare_variant: truth_progress is not for a recorded motion");
     return prepare_recorded_variant(s, previous);
@@ -211,7 +205,7 @@ VariantSetup prepare_variant(const Scenario& s, const VariantSetup* previous, co
     std::optional<CalibrationReadings> readings;
   };
   std::future<CalibrationPart> calibration_part;
-  if (need_calibration && reuse_calibration) {
+  if (reuse_calibration) {
     setup.calibration = previous->calibration;
     setup.calibration_sequence = previous->calibration_sequence;
   } else if (need_calibration) {

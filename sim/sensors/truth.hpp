@@ -5,6 +5,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <exception>
 #include <vector>
 
 #include "fusion/types.hpp"
@@ -68,6 +69,21 @@ class TruthProgress {
     set(kFinished | kAbandoned);
     for (int r = readers_.load(); r != 0; r = readers_.load()) readers_.wait(r);
   }
+  // The owner's guard: abandons `progress` (if any) when its scope is left by an exception.
+  // Declare it after the storage, so that it runs before the storage is freed.
+  class AbandonOnUnwind {
+   public:
+    explicit AbandonOnUnwind(TruthProgress* progress) noexcept : progress_(progress) {}
+    ~AbandonOnUnwind() {
+      if (progress_ && std::uncaught_exceptions() > exceptions_) progress_->abandon();
+    }
+    AbandonOnUnwind(const AbandonOnUnwind&) = delete;
+    AbandonOnUnwind& operator=(const AbandonOnUnwind&) = delete;
+
+   private:
+    TruthProgress* progress_;
+    int exceptions_ = std::uncaught_exceptions();
+  };
 
   // Reader: one Reading for the whole time a thread reads the samples.
   class Reading {
